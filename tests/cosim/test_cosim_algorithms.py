@@ -155,3 +155,48 @@ def test_adaptive_refuses_units_that_cannot_roll_back(fmus, tmp_path):
     with pytest.raises(CouplingError, match=r"canGetAndSetFMUstate is false for 'mass'"):
         Master(system, algorithm="adaptive").run(0.1, progress=False)
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+# ------------------------------------------------------------------ implicit coupling
+def test_implicit_coupling_is_backward_euler_on_the_oscillator(fmus):
+    # Each integrator steps y1 = y0 + h u with u held; the implicit step holds every
+    # input at its end-of-step value, so the pair is exactly backward Euler:
+    # z_{k+1} = (I - h A)^-1 z_k with A = [[0, 1], [-1, 0]] (to the Newton tolerance).
+    h, n = 0.01, 200
+    r = Master(oscillator(fmus), step=h, coupling="implicit").run(n * h, progress=False)
+    step = np.linalg.inv(np.eye(2) - h * np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    z = np.linalg.matrix_power(step, n) @ np.array([1.0, 0.0])
+    assert r["A.y"][-1] == pytest.approx(z[0], abs=1e-9)
+    assert r["B.y"][-1] == pytest.approx(z[1], abs=1e-9)
+    stats = r.loop_stats
+    assert stats["coupling_unconverged"] == 0
+    # Linear units: once the Jacobian is known, one Newton step per macro step.
+    assert stats["coupling_jacobians"] == 1
+    assert stats["coupling_iterations"] == n
+
+
+def test_implicit_coupling_refuses_units_that_cannot_roll_back(fmus, tmp_path):
+    path = tmp_path / "no_state.fmu"
+    with zipfile.ZipFile(fmus["integrator"]) as src, zipfile.ZipFile(path, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b'canGetAndSetFMUstate="true"',
+                                    b'canGetAndSetFMUstate="false"')
+            dst.writestr(info, data)
+    system = oscillator(fmus)
+    system.component("B").source = str(path)
+    with pytest.raises(CouplingError, match=r"coupling 'implicit'.*false for 'B'"):
+        Master(system, coupling="implicit").run(0.1, progress=False)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"coupling": "iterated"}, r"coupling = 'iterated'"),
+    ({"coupling": "implicit", "algorithm": "adaptive"}, r"adaptive"),
+    ({"coupling": "implicit", "extrapolation": 2}, r"extrapolation = 2"),
+])
+def test_implicit_coupling_bad_options(fmus, kwargs, match):
+    from shockfmu.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=match):
+        Master(oscillator(fmus), **kwargs)

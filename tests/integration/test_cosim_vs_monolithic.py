@@ -2,20 +2,24 @@
 
 System: SUV rear quarter car on an ISO 8608 class C road at 30 mph, with the ch. 3
 retrofit rack-pinion absorber (rigid gears, viscous friction only, coil inductance on)
-on a 10 ohm load, its reflected inertia set to zero. The monolithic model is written here from the same physics: the
+on a 10 ohm load. The monolithic model is written here from the same physics: the
 absorber force ``F = m_eq x'' + n k_t i / eta + k_v v`` with ``L di/dt = n k_e v - R i``,
 the quarter car's two masses and tire with lift-off; ``x''`` couples the two masses
 through the absorber's reflected inertia, so the accelerations come from a 2x2 solve.
-Reference: ``solve_ivp`` (Radau, rtol 1e-8) with the road evaluated by the same
-road unit. Tolerances: the issue's 1 % on harvested energy and RMS body acceleration;
-the co-simulation at 1 ms differs by the zero-order hold of F and the lagged inertia force.
+Reference: ``solve_ivp`` (Radau, rtol 1e-6: its energy is within 2e-7 of rtol 1e-7)
+with the road evaluated by the same road unit. Tolerances: the issue's 1 % on harvested energy and RMS body acceleration.
 
-Why massless: a reflected inertia between body and wheel is an acceleration-dependent
-force (added mass). Through a held force it lags one communication step; measured with
-this system and the retrofit inertia (m_eq = 11 kg) at 1 ms: harvested energy -6.0 %
-(extrapolation 0), -2.2 % (order 2), RMS body acceleration within 2.4 %. That coupling
-needs an implicit (iterated) co-simulation step; the ch. 2 prototype's 250 kg would be
-unstable with a 75 kg wheel in any explicit scheme.
+Two absorbers:
+
+* with its reflected inertia (``m_eq = 11 kg``: rotor, gearhead and rack at the
+  input), coupled with ``coupling="implicit"``. An inertia between body and wheel
+  is an acceleration-dependent force; an explicit step passes it on one step late,
+  which costs 5.8 % of the harvested energy here (the last test shows it), while the
+  implicit step (inputs held at their end-of-step values, Newton with rollback)
+  leaves only the first-order hold error: measured +0.004 % energy, +0.33 % RMS
+  body acceleration at 1 ms;
+* without it (``J_m = J_G = m_rack = 0``), coupled explicitly (Gauss-Seidel, the
+  default): +0.45 % energy, +0.02 % RMS body acceleration.
 """
 
 
@@ -34,13 +38,16 @@ from shockfmu.ssp.model import Component, Connection, System
 T_END = 6.0
 V = 30 * MPH
 R_LOAD = 10.0
-ABS = {**PRESETS["retrofit_ch3"], "K_b": 0.0, "B": 0.0, "F_c": 0.0, "F_s": 0.0, "f_10": 0.0,
-       "k_v": 150.0, "J_m": 0.0, "J_G": 0.0, "m_rack": 0.0}
+# Coulomb friction is left out: the monolithic ODE would need an event at every reversal.
+WITH_INERTIA = {**PRESETS["retrofit_ch3"], "K_b": 0.0, "B": 0.0, "F_c": 0.0, "F_s": 0.0,
+                "f_10": 0.0, "k_v": 150.0}
+MASSLESS = {**WITH_INERTIA, "J_m": 0.0, "J_G": 0.0, "m_rack": 0.0}
+CASES = {"with_inertia": (WITH_INERTIA, "implicit"), "massless": (MASSLESS, "explicit")}
 ROAD = {"kind": 1, "V": V, "road_class": 2, "seed": 3}
 CAR = preset("suv_suburban_rear")
 
 
-def monolithic():
+def monolithic(ABS):
     core = RackPinionAbsorber(**ABS)
     p = core.p
     n, eta = core.n, p["eta"]
@@ -66,8 +73,8 @@ def monolithic():
         return [dz_s, dz_u, a_s, a_u, di, R_LOAD * i * i]
 
     t_eval = np.arange(0.0, T_END + 1e-9, 1e-3)
-    sol = solve_ivp(rhs, (0.0, T_END), [0.0] * 6, method="Radau", t_eval=t_eval, rtol=1e-8,
-                    atol=1e-11, max_step=5e-3)
+    sol = solve_ivp(rhs, (0.0, T_END), [0.0] * 6, method="Radau", t_eval=t_eval, rtol=1e-6,
+                    atol=1e-9, max_step=5e-3)
     assert sol.success, sol.message
     a = np.array([rhs(t, y)[2] for t, y in zip(sol.t, sol.y.T)])
     return {"E": sol.y[5, -1], "a_rms": float(np.sqrt(np.mean(a ** 2)))}
@@ -79,7 +86,7 @@ def _road_at(road, t):
     return road.outputs[0], road.outputs[1]
 
 
-def cosim(step=1e-3):
+def cosim(ABS, coupling, step=1e-3):
     f = ensure_built(["quarter_car", "rack_pinion", "road_profile"])
     system = System("qc_rack_pinion", [
         Component("road", str(f["road_profile"]), parameters=dict(ROAD)),
@@ -90,15 +97,27 @@ def cosim(step=1e-3):
         Connection("car", "x", "absorber", "x"), Connection("car", "v", "absorber", "v"),
         Connection("absorber", "F", "car", "F"),
     ])
-    r = Master(system, "gauss-seidel", step=step).run(T_END, progress=False)
+    r = Master(system, "gauss-seidel", step=step, coupling=coupling).run(T_END, progress=False)
     a = np.asarray(r["car.a_s"])
     return {"E": float(np.asarray(r["absorber.E_harvested"])[-1]),
             "a_rms": float(np.sqrt(np.mean(a ** 2)))}
 
 
-@pytest.fixture(scope="module")
-def both():
-    return monolithic(), cosim()
+_RUNS = {}
+
+
+def run(case, coupling=None):
+    """Monolithic or co-simulated result of a case, computed once per module."""
+    key = (case, coupling)
+    if key not in _RUNS:
+        absorber = CASES[case][0]
+        _RUNS[key] = monolithic(absorber) if coupling is None else cosim(absorber, coupling)
+    return _RUNS[key]
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def both(request):
+    return run(request.param), run(request.param, CASES[request.param][1])
 
 
 def test_harvested_energy_within_1_percent(both):
@@ -110,3 +129,14 @@ def test_harvested_energy_within_1_percent(both):
 def test_sprung_acceleration_rms_within_1_percent(both):
     mono, co = both
     assert co["a_rms"] == pytest.approx(mono["a_rms"], rel=0.01)
+
+
+def test_reflected_inertia_needs_the_implicit_step():
+    """Explicitly coupled, the inertia force lags a step: the energy error is far larger."""
+    mono = run("with_inertia")
+    explicit = run("with_inertia", "explicit")
+    implicit = run("with_inertia", "implicit")
+    err_e = abs(explicit["E"] / mono["E"] - 1.0)
+    err_i = abs(implicit["E"] / mono["E"] - 1.0)
+    assert err_e > 0.03  # measured 5.8 %; implicit 0.004 %
+    assert err_i < 0.01 and err_e > 20 * err_i

@@ -4,7 +4,8 @@
 
     shockfmu cosim [SYSTEM.ssd|.ssp] [--stop-time T] [--step H]
                    [--algorithm gauss-seidel|jacobi|adaptive] [--extrapolation 0|1|2]
-                   [--tol TOL] [--param unit.var=value ...] [--out DIR]
+                   [--coupling explicit|implicit] [--tol TOL]
+                   [--param unit.var=value ...] [--out DIR]
 
 Without a system file it runs the built-in default
 (:func:`shockfmu.cosim.defaults.default_system`: quarter car + MMR absorber
@@ -42,11 +43,15 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--stop-time", type=float, help="end time [s] (default: the system's, "
                                                     "60 s for the built-in one)")
     ap.add_argument("--step", type=float, help="communication step [s] (initial step for "
-                                               "adaptive; default: the system's, else 1 ms)")
+                                               "adaptive; default: the system's, else 1 ms; "
+                                               "2 ms for the built-in one)")
     ap.add_argument("--algorithm", default="gauss-seidel",
                     choices=["gauss-seidel", "jacobi", "adaptive"])
     ap.add_argument("--extrapolation", type=int, default=0, choices=[0, 1, 2],
                     help="order of the input extrapolation")
+    ap.add_argument("--coupling", default="explicit", choices=["explicit", "implicit"],
+                    help="implicit: every unit steps with its inputs' end-of-step values "
+                         "(Newton with rollback), for absorbers with reflected inertia")
     ap.add_argument("--tol", type=float, default=1e-3, help="relative tolerance (adaptive)")
     ap.add_argument("--error-estimate", default="doubling", choices=["doubling", "energy", "both"],
                     help="what the adaptive step control measures")
@@ -129,7 +134,7 @@ def _run(args, workdir):
     system = _load(args, workdir)
     master = Master(system, algorithm=args.algorithm, step=args.step,
                     extrapolation=args.extrapolation, tol=args.tol,
-                    error_estimate=args.error_estimate)
+                    error_estimate=args.error_estimate, coupling=args.coupling)
     result = master.run(args.stop_time, progress=not args.no_progress)
     text = result.summary(settle=args.settle).format()
     print(text)

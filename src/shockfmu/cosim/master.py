@@ -31,6 +31,14 @@ One macro step ``t_k -> t_k + h``
    of the force-velocity power bonds (``|int F v_used - int F_used v|``, see
    :mod:`shockfmu.cosim.ledger`), or both.  A rejected step is rolled back and
    repeated with a smaller ``H``.
+4. **Implicit coupling** (``coupling="implicit"``, fixed steps): every unit
+   is stepped from its state at ``t_k`` with its inputs held at their values
+   at ``t_{k+1}``, which the master finds by Newton iteration on
+   ``g(z) = z`` (``z``: all connected inputs; ``g``: the outputs at
+   ``t_{k+1}`` after stepping with ``z``), rolling the units back between
+   iterations. First order like the explicit step, but nothing is lagged:
+   an inertia force between two units acts in the step whose acceleration
+   it belongs to.
 
 Hot path
 --------
@@ -55,10 +63,11 @@ from shockfmu.cosim.fmi import FMIStatusError, FMUPool
 from shockfmu.cosim.graph import DependencyGraph, read_interface
 from shockfmu.errors import CouplingError, ParameterError
 
-__all__ = ["ALGORITHMS", "ERROR_ESTIMATES", "Master"]
+__all__ = ["ALGORITHMS", "COUPLINGS", "ERROR_ESTIMATES", "Master"]
 
 ALGORITHMS = ("gauss-seidel", "jacobi", "adaptive")
 ERROR_ESTIMATES = ("doubling", "energy", "both")
+COUPLINGS = ("explicit", "implicit")
 
 _WARNING = 1
 _DISCARD = 2
@@ -169,6 +178,14 @@ class Master:
         setting the inputs it depends on). ``False`` reads every output only
         right after its unit's step, which is what libcosim's fixed-step
         algorithm does: with ``"jacobi"`` the two then agree to rounding.
+    coupling : {"explicit", "implicit"}
+        ``"explicit"``: each unit steps once with held inputs (the scheme
+        chosen by ``algorithm``). ``"implicit"``: every unit steps with its
+        inputs' values at the end of the step, found by Newton iteration
+        with rollback (needs ``canGetAndSetFMUstate``; about two evaluations
+        of the system per step once the Jacobian is known). Use it for an
+        absorber with reflected inertia, whose acceleration-dependent force
+        an explicit step passes on one step late.
 
     Attributes
     ----------
@@ -200,7 +217,7 @@ class Master:
     def __init__(self, system, algorithm="gauss-seidel", step=None, extrapolation=0, tol=1e-3,
                  *, min_step=None, max_step=None, error_estimate="doubling", energy_atol=1e-6,
                  atol=1e-9, safety=0.9, loop_tol=1e-9, loop_max_iter=30, start_time=None,
-                 consistent_outputs=True, feedthrough=True):
+                 consistent_outputs=True, feedthrough=True, coupling="explicit"):
         problems = []
         if algorithm not in ALGORITHMS:
             problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS)}")
@@ -217,8 +234,17 @@ class Master:
                             f"{', '.join(ERROR_ESTIMATES)}")
         if not 0 < safety <= 1:
             problems.append(f"safety = {safety!r}: must be in (0, 1]")
+        if coupling not in COUPLINGS:
+            problems.append(f"coupling = {coupling!r}: must be one of {', '.join(COUPLINGS)}")
+        elif coupling == "implicit" and algorithm == "adaptive":
+            problems.append("coupling = 'implicit' runs fixed steps; algorithm 'adaptive' "
+                            "cannot be combined with it")
+        elif coupling == "implicit" and extrapolation:
+            problems.append(f"extrapolation = {extrapolation!r}: the implicit step holds the "
+                            "inputs' values at the end of the step; use extrapolation 0")
         if problems:
             raise ParameterError("; ".join(problems))
+        self.coupling = coupling
         self.system = system
         self.algorithm = algorithm
         self.step = float(step)
@@ -278,6 +304,9 @@ class Master:
             if comp.parameters:
                 inst.set_start_values(comp.parameters, self._t0)
         self._index = index
+        self._owner = {J: name for (name, _o), J in index.items()}  # buffer slot -> unit
+        self._ft_slot = {J: bool(ifaces[name].feedthrough.get(o))
+                         for (name, o), J in index.items()}
         connected_out = {(c.start_element, c.start_connector) for c in system.connections}
         for name, u in units.items():
             iface = ifaces[name]
@@ -498,6 +527,29 @@ class Master:
         raise CouplingError(f"feed-through outputs did not settle at t = {t:.9g} s "
                             "(a dependency cycle the graph did not report)")
 
+    def _feedthrough_order(self):
+        """Units with feed-through inputs, each after the units that feed them.
+
+        Without algebraic loops the feed-through connections form a directed
+        acyclic graph, so one pass in this order brings every feed-through
+        output to its value at the communication point (what :meth:`_sweep`
+        reaches by repeating passes until nothing changes).
+        """
+        # Only a source output that itself has feed-through can change in a sweep.
+        src = {u.name: {self._owner[J] for _i, J, _f, _o in u.ft_conns if self._ft_slot[J]}
+               - {u.name} for u in self._units if u.ft_conns}
+        order, done = [], set()
+        pending = [u for u in self._units if u.ft_conns]
+        while pending:
+            ready = [u for u in pending if not (src[u.name] & {v.name for v in pending})]
+            if not ready:  # a cycle: the graph reports it as a loop, never reached
+                raise CouplingError("feed-through connections form a cycle: "
+                                    + ", ".join(u.name for u in pending))
+            order += ready
+            done |= {u.name for u in ready}
+            pending = [u for u in pending if u.name not in done]
+        return order
+
     def _initialize(self, t):
         """Consistent outputs and inputs at the start time (after initialisation)."""
         for u in self._units:
@@ -660,8 +712,8 @@ class Master:
                 u.step_out = u.out[:]
             if u.ft_earlier:
                 self._refresh(u, u.ft_earlier, t + h)
-        if self._needs_sweep:
-            self._sweep(t + h, force_loops=False)
+        for u in self._ft_order:
+            self._refresh(u, u.ft_conns, t + h)
 
     def _fast_jacobi_step(self, t, h):
         """Jacobi, p = 0, no loops: every input from t_k, then every unit steps."""
@@ -691,8 +743,172 @@ class Master:
             if u.keep:
                 u.step_in = u.inp[:]
                 u.step_out = u.out[:]
-        if self._needs_sweep:
-            self._sweep(t + h, force_loops=False)
+        for u in self._ft_order:
+            self._refresh(u, u.ft_conns, t + h)
+
+    # ======================================================= implicit coupling
+    def _implicit_setup(self):
+        """Index the unknowns of the implicit step: every connected input of every unit."""
+        self._islots = []  # (unit, input position, source slot J, factor, offset)
+        self._iunits = []  # (unit, [positions of its inputs in the unknown vector])
+        for u in self._units:
+            if not u.n_in:
+                continue
+            ks = []
+            for i, J, f, o in u.conns:
+                ks.append(len(self._islots))
+                self._islots.append((u, i, J, f, o))
+            self._iunits.append((u, ks))
+        self._ijac = None
+        missing = [u.name for u, _ in self._iunits if not u.iface.can_get_set_state]
+        if missing:
+            raise CouplingError(
+                "coupling 'implicit' repeats steps with fmi2GetFMUstate/fmi2SetFMUstate, but "
+                "canGetAndSetFMUstate is false for " + ", ".join(map(repr, missing)))
+
+    def _implicit_targets(self):
+        big = self._big
+        return np.array([big[J] * f + o for _u, _i, J, f, o in self._islots])
+
+    def _implicit_step(self, t, h):
+        """One implicit macro step: every unit steps with its inputs' values at ``t + h``.
+
+        The unknowns ``z`` are the held values of all connected inputs; one
+        evaluation ``g(z)`` steps every unit from its state at ``t`` with
+        inputs ``z`` (a unit whose inputs did not change keeps its step) and
+        maps the outputs at ``t + h`` through the connections. Newton on
+        ``g(z) = z`` with a forward-difference Jacobian (one extra step of the
+        one unit that reads the perturbed input, per unknown), kept between
+        steps and renewed when a Newton step does not cut the residual
+        tenfold, as for algebraic loops. At convergence every output at
+        ``t + h`` is consistent with the inputs at ``t + h`` and no input is
+        lagged: an absorber's inertia force (``m_eq dv/dt`` from its input
+        ``v``) is that of the step it acts in, which an explicit step passes
+        on one step late.
+
+        A force that switches inside the step (a clutch engaging, Coulomb
+        friction at a reversal) can leave ``g`` without a fixed point; the
+        step then keeps the iterate with the smallest residual and is counted
+        in ``loop_stats["coupling_unconverged"]`` (the first few, with time
+        and input, in the result's messages under ``"master"``).
+        """
+        stats = self.loop_stats
+        tol = self.loop_tol
+        states = {}
+        stepped = set()
+        probed = set()  # units left stepped with a perturbed input by the Jacobian
+        try:
+            for u in self._units:
+                if u.n_in:
+                    states[u.name] = u.inst.get_state(t)
+                else:  # its outputs do not depend on anything the iteration changes
+                    self._step_unit(u, t, h)
+
+            def evaluate(z, only=None):
+                for u, ks in self._iunits:
+                    if only is not None and u is not only:
+                        continue
+                    inp = u.inp
+                    changed = u.name not in stepped or u.name in probed
+                    probed.discard(u.name)
+                    for k in ks:
+                        val = z[k]
+                        i = self._islots[k][1]
+                        if val != inp[i]:
+                            inp[i] = val
+                            changed = True
+                    if not changed:
+                        continue
+                    if u.name in stepped:
+                        u.inst.set_state(states[u.name], t)
+                    self._set(u, t)
+                    self._step_unit(u, t, h)
+                    stepped.add(u.name)
+                stats["coupling_evaluations"] += 1
+                return self._implicit_targets()
+
+            # First guess: the values at t (units without inputs are at t + h already).
+            z = self._implicit_targets()
+            z[~np.isfinite(z)] = 0.0
+            g = evaluate(z)
+            r = g - z
+            n = len(z)
+
+            def size(r):
+                m = float(np.max(np.abs(r))) if len(r) else 0.0
+                return m if math.isfinite(m) else math.inf
+
+            def converged(z, r):
+                return bool(np.all(np.abs(r) <= tol * (1.0 + np.abs(z))))
+
+            best = (size(r), z)
+            fresh = self._ijac is None
+            it = stalled = 0
+            while not converged(z, r) and it < self.loop_max_iter:
+                it += 1
+                if fresh or self._ijac is None:
+                    jac = np.eye(n)
+                    for j in range(n):
+                        dz = 1e-7 * (1.0 + abs(z[j]))
+                        zp = z.copy()
+                        zp[j] += dz
+                        u = self._islots[j][0]
+                        out = u.out[:]
+                        jac[:, j] -= (evaluate(zp, only=u) - g) / dz
+                        u.out[:] = out  # the other columns see g(z), not this probe
+                        probed.add(u.name)
+                    self._ijac = jac
+                    stats["coupling_jacobians"] += 1
+                try:
+                    delta = np.linalg.solve(self._ijac, r)
+                except np.linalg.LinAlgError:
+                    delta = np.full(n, np.nan)
+                if not np.all(np.isfinite(delta)):
+                    if fresh:
+                        break
+                    fresh = True
+                    continue
+                # Backtracking: a force that switches (a clutch engaging, a direction
+                # reversal) makes g only piecewise smooth.
+                norm0, lam = size(r), 1.0
+                while True:
+                    zn = z + lam * delta
+                    gn = evaluate(zn)
+                    rn = gn - zn
+                    if size(rn) < norm0 or lam < 0.05:
+                        break
+                    lam *= 0.5
+                stats["coupling_iterations"] += 1
+                if not size(rn) < norm0:
+                    stalled += 1
+                    if stalled >= 2:  # no descent even with a fresh Jacobian: a switch
+                        break
+                fresh = not size(rn) < 0.1 * norm0
+                z, g, r = zn, gn, rn
+                if size(r) < best[0]:
+                    best = (size(r), z)
+            if not converged(z, r):
+                # No fixed point within the step: the held inputs cannot follow a switch
+                # inside it. Keep the best iterate, count the step and say where it was.
+                self._ijac = None
+                z = best[1]
+                g = evaluate(z)
+                r = g - z
+                k = int(np.argmax(np.abs(r)))
+                u, i = self._islots[k][0], self._islots[k][1]
+                stats["coupling_unconverged"] += 1
+                if stats["coupling_unconverged"] <= 5:
+                    self._coupling_notes.append(
+                        f"t = {t:.9g} s: implicit coupling did not converge, kept the best "
+                        f"iterate: {u.name}.{u.in_names[i]} = {z[k]:.6g}, its source gives "
+                        f"{g[k]:.6g}")
+            for u in self._units:
+                if u.keep:
+                    u.step_in = u.inp[:]
+                    u.step_out = u.out[:]
+        finally:
+            for name, st in states.items():
+                self._by_name[name].inst.free_state(st)
 
     # ========================================================== state (rollback)
     def _save(self, t):
@@ -788,6 +1004,10 @@ class Master:
                     "canHandleVariableCommunicationStepSize is false for " + ", ".join(fixed))
         self.loop_stats = {"solves": 0, "fixed_point_iterations": 0, "newton_iterations": 0,
                            "jacobians": 0, "evaluations": 0}
+        if self.coupling == "implicit":
+            self.loop_stats.update(coupling_evaluations=0, coupling_iterations=0,
+                                   coupling_jacobians=0, coupling_unconverged=0)
+        self._coupling_notes = []
         self._wcache = {}
         self._hist, self._hist_t = [], []
         self._end = None
@@ -798,6 +1018,8 @@ class Master:
         bar = ProgressBar(t0, t_end, enabled=progress)
         try:
             self._compile(pool, graph)
+            if self.coupling == "implicit":
+                self._implicit_setup()
             for u in self._units:
                 u.inst.enter_initialization(t0)
             for u in self._units:
@@ -812,6 +1034,11 @@ class Master:
             wall = _time.perf_counter() - wall0
             messages = {n: [m for m in i.messages] for n, i in pool.instances.items()
                         if i.messages}
+            if self._coupling_notes:
+                n_bad = self.loop_stats["coupling_unconverged"]
+                messages["master"] = self._coupling_notes + (
+                    [f"... {n_bad - len(self._coupling_notes)} more"]
+                    if n_bad > len(self._coupling_notes) else [])
             values = {name: rows[:, j] for j, name in enumerate(self._names)}
             units = dict(zip(self._names, self._units_of))
             for c in system.connections:  # the inputs, as the connections define them
@@ -853,8 +1080,11 @@ class Master:
         self._noset = 1  # a fixed-step run never rolls back
         ledger = self.ledger
         fast = self.extrapolation == 0 and not self._loops
-        self._needs_sweep = any(u.ft_conns for u in self._units)
-        if fast:
+        self._ft_order = self._feedthrough_order() if fast else []
+        if self.coupling == "implicit":
+            self._noset = 0  # the implicit step rolls units back
+            step = self._implicit_step
+        elif fast:
             step = self._fast_jacobi_step if self.algorithm == "jacobi" else self._fast_gs_step
         else:
             step = self._macro_step
@@ -870,7 +1100,8 @@ class Master:
             if k % check == 0:
                 bar.update(t + h)
         if extra:
-            self._macro_step(t0 + n * h, last)
+            (self._implicit_step if self.coupling == "implicit" else self._macro_step)(
+                t0 + n * h, last)
             rows[n + 1] = big_np
             times[n + 1] = t_end
             if ledger is not None:

@@ -94,6 +94,27 @@ def test_tire_load_and_wk_figures_of_a_vehicle():
     assert s.tire_load["car.F_tire_dyn"] == pytest.approx(0.1 / math.sqrt(2.0), rel=1e-3)
 
 
+def test_tire_load_of_a_full_car_uses_each_corners_static_load():
+    # Each corner's static load as the full car unit computes it (its lift-off bound);
+    # together they carry the whole car: (m_s + 2 m_u_f + 2 m_u_r) g.
+    from quarter_car.full_car import CORNERS, FullCar
+    from shockfmu.cosim.results import Result
+
+    car = FullCar()
+    p = car.p
+    assert sum(car.W) == pytest.approx((p["m_s"] + 2 * p["m_u_f"] + 2 * p["m_u_r"]) * 9.80665)
+    fs = 500.0
+    t = np.arange(0.0, 10.0, 1.0 / fs)
+    a = np.sin(2.0 * math.pi * 3.0 * t)
+    values = {f"car.F_tire_dyn_{c}": 0.2 * W * a for c, W in zip(CORNERS, car.W)}
+    r = Result("hand-made", t, values, {}, "gauss-seidel", 1.0 / fs, 0, 1e-3, len(t) - 1, 0,
+               np.diff(t), parameters={"car": dict(p)})
+    s = summarize(r)
+    for c in CORNERS:
+        assert s.tire_load[f"car.F_tire_dyn_{c}"] == pytest.approx(0.2 / math.sqrt(2.0), rel=1e-3)
+    assert "n/a" not in s.format()
+
+
 def test_plot_writes_a_png(result, tmp_path):
     paths = plot_result(result, tmp_path)
     assert paths["signals"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

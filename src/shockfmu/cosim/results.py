@@ -10,8 +10,9 @@ Summary metrics
   connection's ``factor``/``offset``);
 * ISO 2631-1 Wk-weighted RMS body acceleration (:mod:`shockfmu.cosim.iso2631`)
   of the vehicle's ``a_s`` (or ``a_heave``);
-* RMS dynamic tire load over the static load ``(m_s + m_u) g`` (vehicle
-  outputs ``F_tire_dyn*`` and parameters ``m_s``, ``m_u``).
+* RMS dynamic tire load over the static load: ``(m_s + m_u) g`` for a
+  quarter car (parameters ``m_s``, ``m_u``), each corner's share for a full
+  car (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``).
 
 Signals are resampled on a uniform grid when the run had variable steps
 (linear interpolation at the median step, at most 2 ms).
@@ -222,6 +223,31 @@ class Summary:
         return "\n".join(lines)
 
 
+def _static_tire_load(par, var):
+    """Static load [N] of the tire whose dynamic force is output ``var``, or ``None``.
+
+    A quarter car (``m_s``, ``m_u``) carries ``(m_s + m_u) g``; a full car
+    (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``; outputs ``F_tire_dyn_fl``
+    ... ``_rr``) carries on each front tire half the sprung weight's front
+    share ``b / (a + b)`` plus its unsprung weight, on each rear tire the
+    same with ``a / (a + b)``: the static loads the full car unit computes.
+    """
+    try:
+        if "m_s" in par and "m_u" in par:
+            return (float(par["m_s"]) + float(par["m_u"])) * G_N
+        corner = var.rpartition("_")[2]
+        if corner in ("fl", "fr", "rl", "rr") and all(
+                k in par for k in ("m_s", "a", "b", "m_u_f", "m_u_r")):
+            a, b = float(par["a"]), float(par["b"])
+            front = corner[0] == "f"
+            share = (b if front else a) / (a + b)
+            m_u = float(par["m_u_f"] if front else par["m_u_r"])
+            return (0.5 * float(par["m_s"]) * share + m_u) * G_N
+    except (TypeError, ValueError, ZeroDivisionError):
+        return None
+    return None
+
+
 def summarize(result, settle=0.0, static_load=None):
     """Compute the :class:`Summary` of a :class:`Result`.
 
@@ -286,9 +312,7 @@ def summarize(result, settle=0.0, static_load=None):
             elif static_load is not None:
                 W = float(static_load)
             else:
-                par = result.parameters.get(comp, {})
-                if "m_s" in par and "m_u" in par:
-                    W = (float(par["m_s"]) + float(par["m_u"])) * G_N
+                W = _static_tire_load(result.parameters.get(comp, {}), var)
             r = _rms(vals[f"{comp}.{var}"][n0:])
             tire[f"{comp}.{var}"] = r / W if W else None
     steps = f"{result.algorithm}, {result.accepted_steps} accepted"
@@ -296,6 +320,10 @@ def summarize(result, settle=0.0, static_load=None):
         steps += f" / {result.rejected_steps} rejected steps"
     else:
         steps += f" steps of {result.step:g} s"
+    stats = result.loop_stats or {}
+    if "coupling_evaluations" in stats:
+        steps += (f"; implicit coupling, {stats['coupling_evaluations']} evaluations, "
+                  f"{stats['coupling_unconverged']} steps not converged")
     return Summary(duration=T, absorbers=absorbers, P_avg_total=p_total,
                    P_peak_total=float(np.max(power_sum)) if absorbers and len(t) else 0.0,
                    a_w=a_w, tire_load=tire, steps=steps, ledger=result.ledger)

@@ -62,3 +62,13 @@ def test_system_file_goes_through_read_ssd_and_params_apply(fake_reader, tmp_pat
 def test_errors_give_a_status_and_a_message(fake_reader, capsys, argv, status, message):
     assert cli.main(["system.ssd", "--no-progress", *argv]) == status
     assert message in capsys.readouterr().err
+
+
+def test_implicit_coupling_from_the_command_line(fake_reader, tmp_path, capsys):
+    # Viscous absorber on a mass-spring unit: smooth, so every implicit step converges.
+    out = tmp_path / "o"
+    argv = ["system.ssd", "--coupling", "implicit", "--out", str(out), "--no-plots",
+            "--no-progress"]
+    assert cli.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "implicit coupling" in text and ", 0 steps not converged" in text

@@ -215,11 +215,11 @@ class QuarterCar:
     def evaluate(self):
         """Compute the outputs from the current state and the current inputs."""
         z_r, dz_r, F = self.inputs
-        self._outputs(z_r, dz_r, F)
-
-    def _outputs(self, z_r, dz_r, F):
-        k_t, c_t, W, k_s, c_s, m_s = self._o
         z_s, z_u, dz_s, dz_u, _ = self.y
+        self._outputs(z_s, z_u, dz_s, dz_u, z_r, dz_r, F)
+
+    def _outputs(self, z_s, z_u, dz_s, dz_u, z_r, dz_r, F):
+        k_t, c_t, W, k_s, c_s, m_s = self._o
         x = z_s - z_u
         v = dz_s - dz_u
         T = k_t * (z_r - z_u) + c_t * (dz_r - dz_u)
@@ -257,16 +257,33 @@ class QuarterCar:
                 if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) > 0.0:
                     y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
                                                     (F, dz_r, 1.0), h)
+        elif h > h_max and h == self.sys._h_last:
+            # A repeated step longer than h_max: the integrator's substeps with the
+            # propagators it caches (advance() with cache), inlined; a substep in which a
+            # tire leaves or meets the road goes back to the integrator to locate it.
+            sys_ = self.sys
+            n, hs = sys_.substeps(h)
+            y1 = (z_s, z_u, dz_s, dz_u, z_r)
+            for _ in range(n):
+                a, b, c, d, r = y1
+                mode = 1 if W + k_t * (r - b) + c_t * (dz_r - d) >= 0.0 else 0
+                y2 = sys_.phi(mode, hs)[1](a, b, c, d, r, F, dz_r, 1.0)
+                g = W + k_t * (y2[4] - y2[1]) + c_t * (dz_r - y2[3])
+                if (g < 0.0) if mode else (g > 0.0):
+                    y2, s = sys_.switch_within(mode, y1, y2, (F, dz_r, 1.0), hs)
+                    switches += s
+                y1 = y2
         else:
             y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r), (F, dz_r, 1.0), h)
-        check = y1[0] + y1[1] + y1[2] + y1[3]
+        z_s, z_u, dz_s, dz_u, r = y1
+        check = z_s + z_u + dz_s + dz_u
         if check - check != 0.0:  # inf or nan
             return f"non-finite vehicle state at t = {t + h:.6g} s (step h = {h:g} s)"
         self.y = y1
         if switches:
             self.switches += switches
         self.t = t + h
-        self._outputs(y1[4], dz_r, F)
+        self._outputs(z_s, z_u, dz_s, dz_u, r, dz_r, F)
         return None
 
 

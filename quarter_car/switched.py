@@ -182,6 +182,11 @@ class ContactSystem:
                 for j in range(nq):
                     self.C[i][j] += c * S[i] * S[j]
         self.absorbers = [[float(s) for s in S] for S in absorbers]
+        # Per tire: (mode bit, W, k_t, c_t, index of r, of z_u in y, of dz_r in u, of dz_u
+        # in y), so that the hot path evaluates g without a method call per tire.
+        self._gtab = tuple((1 << w, W, k, c, 2 * nq + w, i, na + w, nq + i)
+                           for w, (i, k, c, W) in enumerate(self.tires))
+        self._split = (None, 1, None)  # (h, substeps, substep) of the last substeps()
         self._rows = {}
         self._apply_a = {}
         self._rate = {}
@@ -336,10 +341,7 @@ class ContactSystem:
             Number of mode switches located in the step.
         """
         h = float(h)
-        n = 1
-        if h > self.h_max:
-            n = int(math.ceil(h / self.h_max * (1.0 - 1e-12)))
-        hs = h / n
+        n, hs = self.substeps(h)
         cache = h == self._h_last  # the communication step repeats: worth an expm
         self._h_last = h
         switches = 0
@@ -347,6 +349,19 @@ class ContactSystem:
             y, s = self._substep(y, u, hs, cache)
             switches += s
         return y, switches
+
+    def substeps(self, h):
+        """Number and length ``(n, hs)`` of the substeps :meth:`advance` splits ``h`` into.
+
+        ``n = 1`` up to :attr:`h_max`, else the fewest substeps no longer than it.
+        """
+        h = float(h)
+        if h != self._split[0]:
+            n = 1
+            if h > self.h_max:
+                n = int(math.ceil(h / self.h_max * (1.0 - 1e-12)))
+            self._split = (h, n, h / n)
+        return self._split[1], self._split[2]
 
     def trial(self, mode, y, u, h, cache=True):
         """State after ``h`` in mode ``mode`` without switching (list).
@@ -364,10 +379,35 @@ class ContactSystem:
         return list(P[1](*y, *u))
 
     def _substep(self, y, u, h, cache):
-        mode = self.mode_of(y, u)
-        y1 = self.trial(mode, y, u, h, cache)
-        if not any(self._wrong(w, self.g(w, y1, u), mode) for w in range(self.nw)):
-            return y1, 0
+        # mode_of, trial and the _wrong test of every tire, inlined (the common case: no
+        # tire changes its contact within the substep).
+        gtab = self._gtab
+        mode = 0
+        for bit, W, k_t, c_t, ir, iz, iu, iv in gtab:
+            if W + k_t * (y[ir] - y[iz]) + c_t * (u[iu] - y[iv]) >= 0.0:
+                mode |= bit
+        P = self._phi.get((mode, h))
+        if P is not None:
+            y1 = list(P[1](*y, *u))
+        else:
+            y1 = self.trial(mode, y, u, h, cache)
+        for bit, W, k_t, c_t, ir, iz, iu, iv in gtab:
+            g1 = W + k_t * (y1[ir] - y1[iz]) + c_t * (u[iu] - y1[iv])
+            if (g1 < 0.0) if mode & bit else (g1 > 0.0):
+                return self.switch_within(mode, y, y1, u, h)
+        return y1, 0
+
+    def switch_within(self, mode, y, y1, u, h):
+        """State after ``h`` from ``y`` when the trial ``y1`` of ``mode`` contradicts it.
+
+        Locates the first crossing, switches the mode there and propagates the
+        rest of the substep (repeatedly, up to :data:`MAX_SWITCHES`).
+
+        Returns
+        -------
+        list of float, int
+            State after ``h`` and the number of switches.
+        """
         y0 = list(y)
         remaining = h
         switches = 0

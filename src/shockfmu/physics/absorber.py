@@ -97,6 +97,10 @@ class AbsorberBase:
         if p["F_hyst"] > 0.0 and p["x_hyst"] <= 0.0:
             raise ParameterError(f"x_hyst = {p['x_hyst']:g} m: must be > 0 with hysteresis")
         self._init_transmission()
+        # Housing parameters of the per-step path, looked up once (fixed once built): the
+        # Stribeck arguments after v, and (m_rack, F_hyst, F_offset, output delay on).
+        self._friction = (p["F_c"], p["F_s"], p["v_s"], p["q_s"], p["k_v"])
+        self._housing = (p["m_rack"], p["F_hyst"], p["F_offset"], p["t_delay"] > 0.0)
         self.inputs = [v.start for v in self.INPUTS]
         self.outputs = [0.0] * len(self.OUTPUTS)
         self.reset()
@@ -164,11 +168,15 @@ class AbsorberBase:
         return None
 
     # --- evaluation -----------------------------------------------------------
-    def _housing_force(self, v, a):
-        p = self.p
-        return (p["m_rack"] * a
-                + stribeck(v, p["F_c"], p["F_s"], p["v_s"], p["q_s"], p["k_v"])
-                + p["F_hyst"] * self.s["z"] + p["F_offset"])
+    def _housing_force(self, v, a, f_fric=None):
+        """Housing force [N] at velocity ``v`` and acceleration ``a``.
+
+        ``f_fric`` is the Stribeck friction at ``v`` when the caller has it already.
+        """
+        m_rack, F_hyst, F_offset, _ = self._housing
+        if f_fric is None:
+            f_fric = stribeck(v, *self._friction)
+        return m_rack * a + f_fric + F_hyst * self.s["z"] + F_offset
 
     def _accel(self, v):
         """Acceleration of the rigidly driven parts [m/s^2] seen with input velocity ``v``.
@@ -187,22 +195,24 @@ class AbsorberBase:
 
     def evaluate(self):
         """Compute the outputs from the current state and inputs (feed-through)."""
-        x, v, R_load, R_j, R_r = self.inputs[:5]
-        R = external_resistance(v, R_load, R_j, R_r)
+        inp = self.inputs
+        v = inp[1]
+        R = external_resistance(v, inp[2], inp[3], inp[4])
+        self._write_outputs(v, R, stribeck(v, *self._friction))
+
+    def _write_outputs(self, v, R, f_fric):
+        """:meth:`evaluate` for input velocity ``v``, load ``R`` and friction ``f_fric``.
+
+        :meth:`step` has the three at hand, so it calls this directly.
+        """
         F_tr, i, omega, e_term = self._trans_force(v, R)
-        F = F_tr + self._housing_force(v, self._accel(v))
-        out = self.outputs
+        F = F_tr + self._housing_force(v, self._accel(v), f_fric)
         s = self.s
-        if self.p["t_delay"] > 0.0:
+        if self._housing[3]:
             F, e_term = self._delayed(s["t"], F, e_term)
-        out[F_] = F
-        out[P_LOAD] = i * i * R
-        out[V_GEN] = e_term
-        out[I_GEN] = i
-        out[OMEGA] = omega
-        out[E_HARV] = s["E_harv"]
-        out[E_MECH] = s["E_mech"]
-        out[E_LOSS] = s["E_loss"]
+        # In place (the FMU layer holds the list); the order of ABSORBER_OUTPUTS.
+        self.outputs[F_:E_LOSS + 1] = (F, i * i * R, e_term, i, omega,
+                                       s["E_harv"], s["E_mech"], s["E_loss"])
 
     def _delayed(self, t, F, V):
         """Force and voltage as seen ``t_delay`` ago (linear interpolation in the history)."""
@@ -226,28 +236,29 @@ class AbsorberBase:
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
         s = self.s
-        p = self.p
-        x, v, R_load, R_j, R_r = self.inputs[:5]
-        R = external_resistance(v, R_load, R_j, R_r)
+        m_rack, F_hyst, F_offset, delayed = self._housing
+        inp = self.inputs
+        v = inp[1]
+        R = external_resistance(v, inp[2], inp[3], inp[4])
         saved = None
         try:
             # Cheap snapshot (flat dict of floats; the delay history is only appended to).
             saved = (dict(s), len(s["hist"]), list(self.outputs))
             # Work of the velocity jump on the rigidly moving mass (exact, lossless).
-            dW_jump = 0.5 * p["m_rack"] * (v * v - s["v_prev"] ** 2)
+            dW_jump = 0.5 * m_rack * (v * v - s["v_prev"] ** 2)
             W_tr, E_load, E_loss_tr, msg = self._trans_step(h, v, R)
             if msg:
                 self._restore(saved)
                 return f"{msg} at t = {t:.6g} s"
             # Housing terms with v constant over the step.
-            f_fric = stribeck(v, p["F_c"], p["F_s"], p["v_s"], p["q_s"], p["k_v"])
+            f_fric = stribeck(v, *self._friction)
             W_fric = f_fric * v * h
             W_hyst = 0.0
-            if p["F_hyst"] > 0.0:
-                z1, zint = dahl_step(s["z"], v, h, p["x_hyst"])
-                W_hyst = p["F_hyst"] * v * zint
+            if F_hyst > 0.0:
+                z1, zint = dahl_step(s["z"], v, h, self.p["x_hyst"])
+                W_hyst = F_hyst * v * zint
                 s["z"] = z1
-            W_off = p["F_offset"] * v * h
+            W_off = F_offset * v * h
             s["travel"] += v * h
             s["E_mech"] += dW_jump + W_tr + W_fric + W_hyst + W_off
             s["E_harv"] += E_load
@@ -256,10 +267,13 @@ class AbsorberBase:
             s["v_prev"] = v
             s["h_prev"] = h
             s["t"] = t + h
-            if p["t_delay"] > 0.0:
+            if delayed:
                 self._record(s["t"])
-            self.evaluate()
-            if not all(math.isfinite(o) for o in self.outputs):
+            self._write_outputs(v, R, f_fric)  # what evaluate() gives, friction reused
+            # The sum is finite when every output is (cheap); only when it is not, look
+            # closer (finite outputs can still overflow the sum).
+            check = sum(self.outputs)
+            if check - check != 0.0 and not all(math.isfinite(o) for o in self.outputs):
                 self._restore(saved)
                 return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         except (ArithmeticError, ValueError) as exc:

@@ -49,7 +49,8 @@ from shockfmu.physics.absorber import AbsorberBase, housing_parameters
 from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone, INCH
 from shockfmu.physics.generator import K_E_150W
 from shockfmu.physics.ports import absorber_inputs
-from shockfmu.physics.pwlinear import PropagatorCache, apply, midpoint_propagator
+from shockfmu.physics.pwlinear import (PropagatorCache, apply, midpoint_propagator,
+                                       midpoint_propagator2)
 from shockfmu.physics.rack_pinion import generator_parameters
 from shockfmu.physics.unit import Var
 
@@ -80,7 +81,23 @@ class _RectifierBase(AbsorberBase):
         if self.m_s <= 0.0:
             raise ParameterError("the rotating parts have no inertia: m_s must be > 0")
         self.fast = p["L"] <= 0.0 and p["K_c"] <= 0.0
+        # Compliant clutch without inductance (the vehicle configuration): the current is
+        # algebraic, so only (phi, v_s) are integrated, on local floats (_step_compliant).
+        self.compliant_l0 = p["L"] <= 0.0 and p["K_c"] > 0.0
         self._cache = PropagatorCache()
+        # (h, R_tot) -> (substeps, substep, propagators of modes 0, 1, 2) of _step_compliant
+        self._coef = PropagatorCache()
+        # Constants of the hot path. A product is folded only where it is the leading
+        # factor of the expression it replaces (Python evaluates a * b * c as (a * b) * c),
+        # so the results do not change.
+        self._nke = self.n * p["k_e"]  # i = nke v_s / R_tot
+        self._compliant_constants = (
+            p["R_internal"], p["K_c"], p["C_c"], p["d_clutch"], p["f_10"], self.m_s, self.n,
+            self._nke,
+            (1.0 / self.eta - 1.0) * p["k_t"],  # gear loss per unit of P_shaft_i
+            p["k_t"] - p["k_e"],  # conversion term per unit of P_shaft_i
+            0.5 * p["K_c"],
+        )
 
     def _trans_state(self):
         return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
@@ -110,6 +127,16 @@ class _RectifierBase(AbsorberBase):
         u = abs(v)
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         v_s = s["v_s"]
+        if self.compliant_l0:  # the K_c > 0 branch below with the algebraic current
+            phi = s["phi"]
+            if phi > 0.0 and (sv == s["dir"] or sv == 0.0):
+                F = p["K_c"] * phi + p["C_c"] * (u - v_s)
+                if F < 0.0:
+                    F = 0.0
+            else:
+                F = 0.0  # released, or the other clutch takes over fully released
+            i = self._nke * v_s / R_tot
+            return sv * F, i, self.n * v_s, R * i
         if p["K_c"] > 0.0:
             phi = s["phi"]
             if sv != s["dir"] and sv != 0.0:
@@ -140,6 +167,8 @@ class _RectifierBase(AbsorberBase):
     def _trans_step(self, h, v, R):
         if self.fast:
             return self._step_ideal(h, v, R)
+        if self.compliant_l0:
+            return self._step_compliant(h, v, R)
         return self._step_general(h, v, R)
 
     def _overrun(self, v0, T, c, m, f):
@@ -232,6 +261,146 @@ class _RectifierBase(AbsorberBase):
         if sv != 0.0:
             s["dir"] = sv
         return acc[0], acc[1], acc[2], None
+
+    def _coefficients(self, mode, hs, R_tot):
+        """Midpoint propagator of ``(phi, v_s)`` in ``mode`` over ``hs`` (``L = 0``, ``K_c > 0``).
+
+        The ``(phi, v_s)`` block of :meth:`_matrices`, bit for bit; the current's row
+        and column are zero there, so the 3-state propagator carried the current
+        unchanged.
+
+        Returns
+        -------
+        tuple of float
+            ``(P00, P01, P10, P11, G00, G01, G10, G11)`` of ``z1 = P z0 + G b``.
+        """
+        m = self.m_s
+        if mode == 1:
+            a10 = self.p["K_c"] / m
+            C = self.p["C_c"]
+        else:
+            a10 = 0.0 / m
+            C = 0.0
+        clamp = 0.0 if mode == 2 else 1.0
+        return midpoint_propagator2(0.0, -clamp, a10, -(C + self.c_g(R_tot)) / m, hs)
+
+    def _step_compliant(self, h, v, R):
+        """:meth:`_step_general` for a compliant clutch with ``L = 0``, on local floats.
+
+        The same arithmetic, in the same order, as the general path with its
+        3-state lists (``_substep_general``, ``_mode``, ``_propagate``, ``_book``),
+        so the results agree bit for bit. It drops the current (algebraic here:
+        the state ``i`` stays as it is, as the general path left it) and the
+        function calls, dict look-ups and lists of the general path, which
+        dominated the cost of a step. Propagators of the regular substep are
+        cached per ``(h, R_tot)``; those of event segments are built on the spot,
+        which :func:`~shockfmu.physics.pwlinear.midpoint_propagator2` makes cheap.
+        """
+        s = self.s
+        R_int, K, C_c, d, f_10, m, n, nke, c_gear, dk, half_K = self._compliant_constants
+        nd = -d
+        R_tot = R_int + R
+        R_b = R_tot - R_int  # the load as the general path books it (may differ from R)
+        u = abs(v)
+        sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        W_in = 0.0
+        E_load = 0.0
+        E_loss = 0.0
+        phi = s["phi"]
+        if sv != s["dir"] and sv != 0.0:
+            if phi > 0.0:
+                E_loss += half_K * phi * phi  # released wind-up of the old clutch
+            phi = nd
+        v_s = s["v_s"]
+        s["a_fly"] = 0.0
+        key = (h, R_tot)
+        cached = self._coef.find(key)
+        if cached is None:
+            nsub = max(1, int(math.ceil(h / self.p["h_max"] - 1e-9)))
+            hs = h / nsub
+            cached = (nsub, hs, tuple(self._coefficients(mode, hs, R_tot) for mode in (0, 1, 2)))
+            self._coef.put(key, cached)
+        nsub, hs, coef = cached
+        for _ in range(nsub):
+            rem = hs
+            guard = 0
+            while rem > 1e-15:
+                guard += 1
+                # Mode: 1 engaged (wound up), 2 free with the clutch fully released and
+                # overrunning (phi clamped), 0 free (taking up the dead travel).
+                if phi > 0.0:
+                    mode = 1
+                elif phi <= nd and u < v_s:
+                    mode = 2
+                else:
+                    mode = 0
+                # Inputs of dz/dt = A z + b, as in _propagate.
+                C = C_c if mode == 1 else 0.0
+                f = f_10 if v_s > 0.0 else 0.0
+                b0 = (0.0 if mode == 2 else 1.0) * u
+                b1 = (C * u - f) / m
+                P00, P01, P10, P11, G00, G01, G10, G11 = (
+                    coef[mode] if rem == hs else self._coefficients(mode, rem, R_tot))
+                phi1 = (P00 * phi + G00 * b0) + (P01 * v_s + G01 * b1)
+                vs1 = (P10 * phi + G10 * b0) + (P11 * v_s + G11 * b1)
+                if vs1 < 0.0:
+                    vs1 = 0.0
+                if phi1 > 0.0:
+                    mode1 = 1
+                elif phi1 <= nd and u < vs1:
+                    mode1 = 2
+                else:
+                    mode1 = 0
+                if mode1 == mode or guard > 6:
+                    part = rem
+                else:
+                    # Locate the event by linear interpolation of its switching function.
+                    if mode == 1 or mode1 == 1:
+                        g0, g1 = phi, phi1
+                    else:
+                        g0, g1 = phi + d, phi1 + d
+                    theta = g0 / (g0 - g1) if g0 != g1 else 1.0
+                    if theta < 0.0:
+                        theta = 0.0
+                    elif theta > 1.0:
+                        theta = 1.0
+                    part = rem * theta
+                if part > 0.0:
+                    if part != rem:  # an event inside: propagate to it only
+                        P00, P01, P10, P11, G00, G01, G10, G11 = self._coefficients(
+                            mode, part, R_tot)
+                        phi1 = (P00 * phi + G00 * b0) + (P01 * v_s + G01 * b1)
+                        vs1 = (P10 * phi + G10 * b0) + (P11 * v_s + G11 * b1)
+                        if vs1 < 0.0:
+                            vs1 = 0.0
+                    # Energy of the segment at the midpoint (as _book).
+                    phim = 0.5 * (phi + phi1)
+                    vsm = 0.5 * (v_s + vs1)
+                    im = nke * vsm / R_tot
+                    int_i2 = part * im * im
+                    P_shaft_i = part * n * im * vsm
+                    E_load += R_b * int_i2
+                    E_loss += R_int * int_i2 + c_gear * P_shaft_i + dk * P_shaft_i
+                    E_loss += part * f * vsm
+                    if mode == 1:
+                        W_in += part * (K * phim + C_c * (u - vsm)) * u
+                        E_loss += part * C_c * (u - vsm) ** 2
+                    phi = phi1
+                    v_s = vs1
+                if mode1 != mode and part < rem:
+                    # Snap onto the event surface.
+                    if mode == 1 or mode1 == 1:
+                        phi = 0.0 if mode == 1 else 1e-15
+                    else:
+                        phi = nd
+                rem -= part
+            if v_s < 0.0:
+                v_s = 0.0
+        s["phi"] = phi
+        s["v_s"] = v_s
+        if sv != 0.0:
+            s["dir"] = sv
+        return W_in, E_load, E_loss, None
 
     def _mode(self, phi, v_s, u, compliant):
         """0 free, 1 engaged (compliant: phi > 0; rigid: locked at u), 2 free and clamped."""

@@ -80,6 +80,57 @@ def midpoint_propagator(A, h):
     return P, G
 
 
+def _solve2(L00, L01, L10, L11, b0, b1):
+    """:func:`solve` for a 2 x 2 system, with the same pivoting and operation order."""
+    if abs(L10) > abs(L00):  # max() in solve keeps the first row on a tie
+        p0, p1, pb, q0, q1, qb = L10, L11, b1, L00, L01, b0
+    else:
+        p0, p1, pb, q0, q1, qb = L00, L01, b0, L10, L11, b1
+    if p0 == 0.0:
+        raise ZeroDivisionError("singular matrix in the implicit step")
+    f = q0 / p0
+    if f != 0.0:
+        q1 -= f * p1
+        qb -= f * pb
+    if q1 == 0.0:
+        raise ZeroDivisionError("singular matrix in the implicit step")
+    x1 = qb / q1
+    return (pb - p1 * x1) / p0, x1
+
+
+def midpoint_propagator2(a00, a01, a10, a11, h):
+    """:func:`midpoint_propagator` of ``A = [[a00, a01], [a10, a11]]`` as eight floats.
+
+    The same floating-point operations as the list version, so the result is
+    bit-for-bit identical to ``midpoint_propagator(A, h)``, and to the upper
+    left block of a 3 x 3 ``A`` whose third state is decoupled (zero third row
+    and column), the form of the rectifier's model with ``L = 0``. Without
+    lists and a generic elimination it is cheap enough to build a propagator
+    for every event segment instead of caching it.
+
+    Returns
+    -------
+    tuple of float
+        ``(P00, P01, P10, P11, G00, G01, G10, G11)``.
+
+    Examples
+    --------
+    >>> P, G = midpoint_propagator([[0.0, -1.0], [4.0, -2.0]], 0.1)
+    >>> midpoint_propagator2(0.0, -1.0, 4.0, -2.0, 0.1) == (*P[0], *P[1], *G[0], *G[1])
+    True
+    """
+    hh = 0.5 * h
+    L00 = 1.0 - hh * a00
+    L01 = 0.0 - hh * a01
+    L10 = 0.0 - hh * a10
+    L11 = 1.0 - hh * a11
+    P00, P10 = _solve2(L00, L01, L10, L11, 1.0 + hh * a00, 0.0 + hh * a10)
+    P01, P11 = _solve2(L00, L01, L10, L11, 0.0 + hh * a01, 1.0 + hh * a11)
+    G00, G10 = _solve2(L00, L01, L10, L11, h, 0.0)
+    G01, G11 = _solve2(L00, L01, L10, L11, 0.0, h)
+    return P00, P01, P10, P11, G00, G01, G10, G11
+
+
 def apply(P, G, z, b):
     """``P z + G b`` for small lists."""
     n = len(z)
@@ -114,3 +165,13 @@ class PropagatorCache:
             val = build()
             self.data[key] = val
         return val
+
+    def find(self, key):
+        """Cached value for ``key`` or ``None`` (no closure to build on the hot path)."""
+        return self.data.get(key)
+
+    def put(self, key, val):
+        """Store ``val`` under ``key``, dropping the oldest entry when full."""
+        if len(self.data) >= self.maxsize:
+            self.data.pop(next(iter(self.data)))
+        self.data[key] = val

@@ -147,6 +147,11 @@ def _is_package(relpath):
     return relpath.endswith("__init__.py")
 
 
+#: (module, path, source text) -> its imports: a process plans the same sources again
+#: for every FMU it checks (parsing them is most of the time of an up-to-date check).
+_IMPORTS_SEEN = {}
+
+
 def _imports(tree_ast, modname, is_package):
     """``(lineno, absolute module, imported names)`` of every import in a module."""
     out = []
@@ -252,12 +257,16 @@ def plan_bundle(unit, source_root=None):
         parent = name.rpartition(".")[0]
         if parent and parent not in ("shockfmu", "shockfmu.fmu"):
             queue.append(parent)
-        try:
-            parsed = ast.parse(text, filename=str(path))
-        except SyntaxError as exc:
-            problems.append(f"{rel}: {exc}")
-            continue
-        for lineno, mod, names in _imports(parsed, name, _is_package(rel)):
+        key = (name, rel, text)
+        found_imports = _IMPORTS_SEEN.get(key)
+        if found_imports is None:
+            try:
+                parsed = ast.parse(text, filename=str(path))
+            except SyntaxError as exc:
+                problems.append(f"{rel}: {exc}")
+                continue
+            found_imports = _IMPORTS_SEEN[key] = _imports(parsed, name, _is_package(rel))
+        for lineno, mod, names in found_imports:
             top = mod.split(".")[0]
             where = f"{rel if rel.startswith('quarter_car/') else 'shockfmu/' + rel}:{lineno}"
             if top in ("shockfmu", "quarter_car"):

@@ -8,7 +8,13 @@
 
 Defaults: golden quarter car (``quarter_car``'s default parameters, no
 internal damper), the MMR absorber with its default (thesis) parameters,
-an ISO 8608 class C random road at 30 mph, 60 s with a 1 ms step.
+an ISO 8608 class C random road at 30 mph, 60 s with a 2 ms step.
+
+Why 2 ms: against a 0.25 ms run of the same 20 s the mean harvested power
+differs by 0.04 %, the Wk-weighted body acceleration by 0.02 % and the RMS
+travel by 0.9 %; at 4 ms the power is 9 % off and at 5 ms the absorber's stiff
+clutch (K_c = 5e6 N/m against the 37.5 kg wheel, 58 Hz) makes the coupling
+unstable (``python benchmarks/bench_default_scenario.py`` prints the table).
 
 The FMUs come from :func:`shockfmu.fmu.build.ensure_built`; units that are not
 in the registry yet are built from their ``module:Class`` beside the others.
@@ -67,7 +73,7 @@ def fmu_path(name):
     return path
 
 
-def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60.0, step=1e-3,
+def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60.0, step=2e-3,
                    seed=1):
     """The default quarter-car system.
 
@@ -83,7 +89,7 @@ def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60
     duration : float
         Stop time [s].
     step : float
-        Communication step [s].
+        Communication step [s] (see the module docstring for the 2 ms default).
     seed : int
         Seed of the random road.
 

@@ -22,10 +22,16 @@ which divided by the number of macro steps is the time per macro step
 interleaved (libcosim, Jacobi, Gauss-Seidel, repeated) so that a drift of the
 machine's speed touches all three alike; medians are printed.
 
+``--ring N`` runs, instead of a system file, a ring of ``N`` do-nothing
+pass-through units (the system of ``bench_master_overhead.py``, written as an
+SSD file to a temporary folder): both hosts then pay almost nothing but their
+own overhead and that of the FMI calls, so the ratio compares the hosts; on
+the shipped quarter car both also pay the same physics of the same FMUs.
+
 Run::
 
     python benchmarks/bench_cosim_vs_libcosim.py [SYSTEM.ssd] [--stop-time 10] [--repeat 5]
-                                                 [--no-observer]
+                                                 [--no-observer] [--ring N]
 """
 
 import argparse
@@ -118,11 +124,40 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5, help="runs of each host")
     ap.add_argument("--no-observer", action="store_true",
                     help="run libcosim without an observer (it then records nothing)")
+    ap.add_argument("--ring", type=int, default=0, metavar="N",
+                    help="run a ring of N pass-through units instead of SYSTEM")
     ap.add_argument("--child", choices=RUNNERS, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     args.system = args.system.resolve()
     if args.child:
         return run_child(args)
+    if args.ring:
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="shockfmu-ring-") as tmp:
+            args.system = write_ring(Path(tmp), args.ring)
+            return compare(args)
+    return compare(args)
+
+
+def write_ring(folder, n, step=1e-3):
+    """Write the ring of ``n`` pass-through units as ``folder/ring.ssd``; returns its path."""
+    from shockfmu.cosim.testing import build_test_fmus
+    from shockfmu.ssp.model import Component, Connection, Connector, System
+    from shockfmu.ssp.write import write_ssd
+
+    fmu = build_test_fmus(folder / "fmus", ["passthrough"])["passthrough"]
+    comps = [Component(f"p{i}", str(fmu), connectors=[
+        Connector(name="u", kind="input", type="Real"),
+        Connector(name="y", kind="output", type="Real")]) for i in range(n)]
+    conns = [Connection(f"p{i}", "y", f"p{(i + 1) % n}", "u", offset=1.0) for i in range(n)]
+    path = folder / "ring.ssd"
+    write_ssd(System(f"ring of {n}", comps, conns, start_time=0.0, step_size=step), path)
+    return path
+
+
+def compare(args):
+    """Run the hosts interleaved on ``args.system`` and print the table."""
     if shutil.which("taskset") is None:
         raise SystemExit("taskset (util-linux) is needed to pin the runs to one core")
 

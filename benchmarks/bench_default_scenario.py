@@ -4,9 +4,11 @@ Part 1, speed: the default system (quarter car, MMR absorber, ISO 8608 class C
 road at 30 mph, 60 s, default 2 ms step) run by the master as ``shockfmu cosim``
 runs it, timed from building the system to the end of the last step (FMUs
 loaded, instantiated and initialised inside the timing; importing Python
-packages, the summary, CSV and plots outside it). Printed: wall time, the
-real-time factor (simulated / wall seconds), the time per macro step, and the
-ratio to a baseline run of the same system at 1 ms in the same process.
+packages, the summary, CSV and plots outside it). Three runs, interleaved and
+repeated: the default (its quarter car is the unit written in C when a C
+compiler is at hand), the same with the pythonfmu quarter car, and the
+baseline: the pythonfmu quarter car at 1 ms. Printed: wall time, real-time
+factor (simulated / wall seconds), time per macro step, ratio to the baseline.
 
 Part 2, convergence: the same system over ``--converge`` seconds (default 20)
 at several steps, each figure against the finest step: mean harvested power,
@@ -27,10 +29,10 @@ from shockfmu.cosim.defaults import default_system
 from shockfmu.cosim.results import summarize
 
 
-def timed_run(duration, step):
+def timed_run(duration, step, vehicle="auto"):
     """(wall seconds, Result) of the default system with ``step``."""
     t0 = time.perf_counter()
-    system = default_system(duration=duration, step=step)
+    system = default_system(duration=duration, step=step, vehicle=vehicle)
     result = Master(system, "gauss-seidel", step=step).run(duration, progress=False)
     return time.perf_counter() - t0, result
 
@@ -52,19 +54,25 @@ def main():
     args = ap.parse_args()
 
     default_step = default_system(duration=1.0).step_size
-    timed_run(1.0, default_step)  # build the FMUs and warm the caches, untimed
-    walls = {default_step: [], 1e-3: []}
+    runs = {"default": (default_step, "auto"), "pythonfmu car": (default_step, "python"),
+            "baseline": (1e-3, "python")}
+    for h, vehicle in runs.values():
+        timed_run(1.0, h, vehicle)  # build the FMUs and warm the caches, untimed
+    walls = {k: [] for k in runs}
     for _ in range(args.repeat):
-        for h in walls:  # interleaved, so a drift of the machine touches both
-            walls[h].append(timed_run(args.duration, h)[0])
-    w = statistics.median(walls[default_step])
-    w1 = statistics.median(walls[1e-3])
-    n = round(args.duration / default_step)
-    print(f"default scenario, {args.duration:g} s simulated, median of {args.repeat}:")
-    print(f"  step {default_step * 1e3:g} ms: {w:.2f} s wall, {args.duration / w:.1f} x real "
-          f"time, {1e6 * w / n:.0f} us per macro step")
-    print(f"  baseline step 1 ms: {w1:.2f} s wall, {args.duration / w1:.1f} x real time; "
-          f"ratio default / baseline = {w / w1:.2f}")
+        for k, (h, vehicle) in runs.items():  # interleaved: a drift touches all alike
+            walls[k].append(timed_run(args.duration, h, vehicle)[0])
+    base = statistics.median(walls["baseline"])
+    print(f"{default_system(duration=1.0).name}: {args.duration:g} s simulated, "
+          f"median of {args.repeat}")
+    print(f"  {'run':<16}{'vehicle':>10}{'step [ms]':>10}{'wall [s]':>10}{'x real time':>13}"
+          f"{'us/step':>9}{'/ baseline':>12}")
+    for k, (h, vehicle) in runs.items():
+        w = statistics.median(walls[k])
+        kind = {"auto": default_system(duration=1.0).name.split("(")[1].split(")")[0],
+                "python": "pythonfmu"}.get(vehicle, vehicle)
+        print(f"  {k:<16}{kind:>10}{h * 1e3:10.3g}{w:10.2f}{args.duration / w:13.1f}"
+              f"{1e6 * w * h / args.duration:9.0f}{w / base:12.2f}")
 
     if args.converge <= 0:
         return

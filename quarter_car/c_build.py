@@ -10,6 +10,7 @@ the source with the machine's C compiler and zips::
     sources/quarter_car.c
 """
 
+import hashlib
 import os
 import platform
 import shutil
@@ -23,6 +24,18 @@ from shockfmu.errors import BuildError
 
 MODEL_IDENTIFIER = "quarter_car_c"
 SOURCE_DIR = Path(__file__).resolve().parent / "c_quarter_car"
+CFLAGS = ("-shared", "-fPIC", "-O2", "-ffp-contract=off", "-std=c99", "-fvisibility=hidden")
+#: Where the FMU records what it was built from (see :func:`ensure_c_quarter_car`).
+STAMP_PATH = "resources/build_stamp.txt"
+
+
+def source_stamp():
+    """Hash of what the FMU is built from: the C source, its modelDescription, the flags."""
+    h = hashlib.sha256()
+    for f in ("quarter_car.c", "modelDescription.xml"):
+        h.update((SOURCE_DIR / f).read_bytes() + b"\0")
+    h.update(" ".join(CFLAGS).encode())
+    return h.hexdigest()
 
 
 def _platform():
@@ -71,8 +84,7 @@ def build_c_quarter_car(dest_dir, cc=None):
     md = SOURCE_DIR / "modelDescription.xml"
     with tempfile.TemporaryDirectory() as tmp:
         lib = Path(tmp) / (MODEL_IDENTIFIER + suffix)
-        cmd = [cc, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-std=c99",
-               "-fvisibility=hidden", "-o", str(lib), str(source), "-lm"]
+        cmd = [cc, *CFLAGS, "-o", str(lib), str(source), "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             raise BuildError(f"compiling {source.name} failed ({' '.join(cmd[:-4])} ...):\n"
@@ -83,5 +95,35 @@ def build_c_quarter_car(dest_dir, cc=None):
             zf.write(md, "modelDescription.xml")
             zf.write(lib, f"binaries/{plat}/{MODEL_IDENTIFIER}{suffix}")
             zf.write(source, "sources/quarter_car.c")
+            zf.writestr(STAMP_PATH, source_stamp() + "\n")
         os.replace(part, fmu)
     return fmu
+
+
+def ensure_c_quarter_car(dest_dir, cc=None):
+    """``<dest_dir>/quarter_car_c.fmu``, built first when missing or built from other sources.
+
+    Parameters
+    ----------
+    dest_dir : str or Path
+    cc : str, optional
+        C compiler (see :func:`build_c_quarter_car`).
+
+    Returns
+    -------
+    (Path, bool)
+        The FMU and whether it was built now.
+
+    Raises
+    ------
+    BuildError
+        When it must be built and cannot be.
+    """
+    fmu = Path(dest_dir) / (MODEL_IDENTIFIER + ".fmu")
+    try:
+        with zipfile.ZipFile(fmu) as zf:
+            if zf.read(STAMP_PATH).decode().strip() == source_stamp():
+                return fmu, False
+    except (OSError, KeyError, zipfile.BadZipFile):
+        pass
+    return build_c_quarter_car(dest_dir, cc), True

@@ -22,12 +22,31 @@ def _parse_params(items):
 
 
 def _cmd_build(args):
-    from shockfmu.fmu.build import build_all
+    from quarter_car.c_build import MODEL_IDENTIFIER, build_c_quarter_car, ensure_c_quarter_car
+    from shockfmu.errors import BuildError
+    from shockfmu.fmu.build import build_all, default_fmu_dir
 
     def report(name, path, built):
         print(f"{'built' if built else 'up to date'}: {name} -> {path}")
 
-    build_all(force=args.force, names=args.names or None, report=report)
+    names = [n for n in args.names if n != MODEL_IDENTIFIER]
+    if names or not args.names:
+        build_all(force=args.force, names=names or None, report=report)
+    if not args.names or MODEL_IDENTIFIER in args.names:
+        # The quarter car written in C (not a pythonfmu unit): the built-in scenario's
+        # vehicle when a C compiler is at hand.
+        try:
+            if args.force:
+                path, built = build_c_quarter_car(default_fmu_dir()), True
+            else:
+                path, built = ensure_c_quarter_car(default_fmu_dir())
+        except BuildError as exc:
+            if MODEL_IDENTIFIER in args.names:
+                raise
+            print(f"skipped: {MODEL_IDENTIFIER} ({exc}); the built-in scenario uses the "
+                  "pythonfmu quarter car")
+        else:
+            report(MODEL_IDENTIFIER, path, built)
     return 0
 
 

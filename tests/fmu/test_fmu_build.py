@@ -253,6 +253,21 @@ def test_cli_build_reports_built_then_up_to_date(tmp_path, capsys, monkeypatch):
     assert "up to date" in out and str(tmp_path / "viscous.fmu") in out
 
 
+def test_cli_build_makes_the_c_quarter_car_and_skips_it_without_a_compiler(
+        tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("SHOCKFMU_FMU_DIR", str(tmp_path))
+    assert cli.main(["build", "quarter_car_c"]) == 0
+    assert "built: quarter_car_c" in capsys.readouterr().out
+    monkeypatch.setenv("CC", "no-such-compiler")
+    assert cli.main(["build", "quarter_car_c"]) == 0  # up to date: no compiler needed
+    assert "up to date: quarter_car_c" in capsys.readouterr().out
+    (tmp_path / "quarter_car_c.fmu").unlink()
+    assert cli.main(["build", "viscous"]) == 0  # a named build leaves it alone
+    assert not (tmp_path / "quarter_car_c.fmu").exists()
+    assert cli.main(["build", "quarter_car_c"]) != 0  # asked for by name: an error
+    assert "no-such-compiler" in capsys.readouterr().err
+
+
 def test_cli_build_of_an_unknown_name_fails_cleanly(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("SHOCKFMU_FMU_DIR", str(tmp_path))
     assert cli.main(["build", "nope"]) != 0

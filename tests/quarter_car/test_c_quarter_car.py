@@ -182,3 +182,35 @@ def test_simulate_fmu_runs_and_matches_python(fmu):
     assert res["time"][-1] == pytest.approx(1.0)
     assert res["z_s"][-1] == pytest.approx(car.outputs[5], rel=RTOL)
     assert res["x"][-1] == pytest.approx(car.outputs[0], rel=RTOL)
+
+
+def test_ensure_builds_once_and_rebuilds_a_stale_fmu(tmp_path):
+    import zipfile
+
+    from quarter_car.c_build import STAMP_PATH, ensure_c_quarter_car
+
+    path, built = ensure_c_quarter_car(tmp_path)
+    assert built and path.is_file()
+    assert ensure_c_quarter_car(tmp_path) == (path, False)
+    # An FMU built from other sources (here: its stamp edited) is built again.
+    stale = tmp_path / "stale.fmu"
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(stale, "w") as dst:
+        for info in src.infolist():
+            dst.writestr(info, b"other\n" if info.filename == STAMP_PATH else src.read(info))
+    stale.replace(path)
+    assert ensure_c_quarter_car(tmp_path)[1] is True
+    assert validate_fmu(str(path)) == []
+
+
+def test_built_in_system_takes_the_c_car_and_gives_the_pythonfmu_results():
+    from shockfmu.cosim import Master
+    from shockfmu.cosim.defaults import default_system
+
+    results = {}
+    for vehicle in ("c", "python"):
+        system = default_system(duration=1.0, vehicle=vehicle)
+        assert ("(C)" if vehicle == "c" else "(pythonfmu)") in system.name
+        results[vehicle] = Master(system).run(1.0, progress=False)
+    for name in ("car.a_s", "car.x", "absorber.F", "absorber.E_harvested"):
+        a, b = np.asarray(results["c"][name]), np.asarray(results["python"][name])
+        assert np.max(np.abs(a - b)) <= RTOL * max(np.ptp(b), 1e-12), name

@@ -55,6 +55,9 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--tol", type=float, default=1e-3, help="relative tolerance (adaptive)")
     ap.add_argument("--error-estimate", default="doubling", choices=["doubling", "energy", "both"],
                     help="what the adaptive step control measures")
+    ap.add_argument("--vehicle", default="auto", choices=["auto", "c", "python"],
+                    help="quarter car FMU of the built-in system: written in C, pythonfmu, or "
+                         "C when a compiler is at hand (auto)")
     ap.add_argument("--param", action="append", type=_param, default=[], metavar="UNIT.VAR=VALUE",
                     help="start value of a parameter or input (repeatable)")
     ap.add_argument("--out", type=Path, default=Path("out/cosim"),
@@ -87,7 +90,7 @@ def _load(args, workdir):
     from shockfmu.cosim.defaults import apply_parameters, default_system
 
     if args.system is None:
-        system = default_system()
+        system = default_system(vehicle=args.vehicle)
     else:
         path = Path(args.system)
         if path.suffix.lower() == ".ssp":

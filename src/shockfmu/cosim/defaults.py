@@ -7,7 +7,8 @@
                                   absorber.F -> car.F
 
 Defaults: golden quarter car (``quarter_car``'s default parameters, no
-internal damper), the MMR absorber with its default (thesis) parameters,
+internal damper; the unit written in C when a C compiler is at hand, see
+:func:`vehicle_fmu`), the MMR absorber with its default (thesis) parameters,
 an ISO 8608 class C random road at 30 mph, 60 s with a 2 ms step.
 
 Why 2 ms: against a 0.25 ms run of the same 20 s the mean harvested power
@@ -26,7 +27,7 @@ from shockfmu.errors import ParameterError
 from shockfmu.physics.registry import VEHICLE_PARAMETERS
 from shockfmu.ssp.model import Component, Connection, System
 
-__all__ = ["MPH", "default_system", "apply_parameters", "fmu_path"]
+__all__ = ["MPH", "default_system", "apply_parameters", "fmu_path", "vehicle_fmu"]
 
 MPH = 0.44704  # [m/s] per mile per hour (exact)
 
@@ -73,8 +74,43 @@ def fmu_path(name):
     return path
 
 
+def vehicle_fmu(vehicle="auto"):
+    """The quarter car FMU of the built-in system and what it is.
+
+    Parameters
+    ----------
+    vehicle : {"auto", "c", "python"}
+        ``"c"``: the quarter car written in C (:mod:`quarter_car.c_build`),
+        built with the machine's C compiler; ``"python"``: the pythonfmu unit
+        :class:`quarter_car.quarter_car.QuarterCar`; ``"auto"``: C when it can
+        be built, else pythonfmu. Both have the same variables and give the same
+        results (to 1e-14, ``tests/integration/test_vehicle_swap.py``); the C
+        unit costs no Python per FMI call, so the built-in run is about a third
+        faster with it.
+
+    Returns
+    -------
+    (pathlib.Path, str)
+        The FMU and ``"C"`` or ``"pythonfmu"``.
+    """
+    from shockfmu.errors import BuildError
+
+    if vehicle not in ("auto", "c", "python"):
+        raise ParameterError(f"vehicle = {vehicle!r}: must be 'auto', 'c' or 'python'")
+    if vehicle != "python":
+        from quarter_car.c_build import ensure_c_quarter_car
+        from shockfmu.fmu.build import default_fmu_dir
+
+        try:
+            return ensure_c_quarter_car(default_fmu_dir())[0], "C"
+        except BuildError:
+            if vehicle == "c":
+                raise
+    return fmu_path("quarter_car"), "pythonfmu"
+
+
 def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60.0, step=2e-3,
-                   seed=1):
+                   seed=1, vehicle="auto"):
     """The default quarter-car system.
 
     Parameters
@@ -92,6 +128,8 @@ def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60
         Communication step [s] (see the module docstring for the 2 ms default).
     seed : int
         Seed of the random road.
+    vehicle : {"auto", "c", "python"}
+        Which quarter car FMU (see :func:`vehicle_fmu`).
 
     Returns
     -------
@@ -103,10 +141,10 @@ def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60
         k = _ROAD_CLASSES.index(road_class.upper())
     else:
         k = int(road_class)
-    paths = {"car": fmu_path("quarter_car"), "road": fmu_path("road"),
-             "absorber": fmu_path(absorber)}
+    car, kind = vehicle_fmu(vehicle)
+    paths = {"car": car, "road": fmu_path("road"), "absorber": fmu_path(absorber)}
     return System(
-        name=f"quarter car + {absorber} on an ISO 8608 class {_ROAD_CLASSES[k]} road "
+        name=f"quarter car ({kind}) + {absorber} on an ISO 8608 class {_ROAD_CLASSES[k]} road "
              f"at {speed / MPH:.3g} mph",
         components=[
             Component("road", str(paths["road"]),

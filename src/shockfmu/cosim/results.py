@@ -185,6 +185,11 @@ class Summary:
         static load is unknown) .
     steps : str
         Accepted and rejected steps, and the algorithm.
+    ledger : LedgerReport or None
+    system : str
+        Name of the system.
+    wall_time : float or None
+        Wall time of the run [s] (loading the FMUs included).
     """
 
     duration: float
@@ -195,6 +200,8 @@ class Summary:
     tire_load: dict
     steps: str
     ledger: object = None
+    system: str = ""
+    wall_time: float | None = None
 
     def as_dict(self):
         """Plain data."""
@@ -205,6 +212,12 @@ class Summary:
     def format(self):
         """A readable text block."""
         lines = [f"co-simulation summary ({self.duration:g} s; {self.steps})"]
+        if self.system:
+            speed = ""
+            if self.wall_time:
+                speed = (f" (run in {self.wall_time:.3g} s, "
+                         f"{self.duration / self.wall_time:.3g} x real time)")
+            lines.append(f"  system: {self.system}{speed}")
         for name, m in self.absorbers.items():
             lines.append(
                 f"  {name}: P_avg = {m['P_avg']:.4g} W, P_peak = {m['P_peak']:.4g} W, "
@@ -326,7 +339,8 @@ def summarize(result, settle=0.0, static_load=None):
                   f"{stats['coupling_unconverged']} steps not converged")
     return Summary(duration=T, absorbers=absorbers, P_avg_total=p_total,
                    P_peak_total=float(np.max(power_sum)) if absorbers and len(t) else 0.0,
-                   a_w=a_w, tire_load=tire, steps=steps, ledger=result.ledger)
+                   a_w=a_w, tire_load=tire, steps=steps, ledger=result.ledger,
+                   system=result.system, wall_time=result.wall_time)
 
 
 def plot_result(result, out_dir, prefix="cosim"):

@@ -5,7 +5,9 @@ The same system file and the same FMUs (default ``ssp/quarter_car_mmr.ssd``,
 
 * the master that ``shockfmu cosim`` runs (:class:`shockfmu.cosim.Master`),
   fixed-step Jacobi and Gauss-Seidel with zero-order hold, from
-  :func:`shockfmu.ssp.ssd.read_ssd`;
+  :func:`shockfmu.ssp.ssd.read_ssd`; and its Jacobi without feed-through
+  re-reads (``feedthrough=False``, "jacobi, no ft"), which is libcosim's own
+  algorithm and gives libcosim's results;
 * libcosim's fixed-step algorithm (libcosimpy,
   ``CosimExecution.from_ssp_file``) with a last-value observer, which reads
   every variable after every step, as the master records every output
@@ -46,7 +48,7 @@ import time
 from pathlib import Path
 
 DEFAULT_SSD = Path(__file__).resolve().parents[1] / "ssp" / "quarter_car_mmr.ssd"
-RUNNERS = ("libcosim", "jacobi", "gauss-seidel")
+RUNNERS = ("libcosim", "jacobi", "gauss-seidel", "as-libcosim")
 CORE = "0"
 
 
@@ -57,8 +59,12 @@ def child_master(ssd, stop_time, algorithm):
 
     t0 = time.perf_counter()
     system = read_ssd(ssd)
-    result = Master(system, algorithm, step=system.step_size, extrapolation=0).run(
-        stop_time, progress=False)
+    # "as-libcosim": Jacobi reading every output only after its unit's step, the algorithm
+    # libcosim's fixed-step runs (results equal to 1e-11, tests/integration/
+    # test_libcosim_systems.py); the others also re-read feed-through outputs.
+    same = algorithm == "as-libcosim"
+    result = Master(system, "jacobi" if same else algorithm, step=system.step_size,
+                    extrapolation=0, feedthrough=not same).run(stop_time, progress=False)
     sim = time.perf_counter() - t0
     return {"sim": sim, "steps": int(result.accepted_steps)}
 
@@ -183,7 +189,8 @@ def compare(args):
           f" {'wall ratio':>11} {'CPU ratio':>10} {'step ratio':>11}")
     base = {k: med("libcosim", k) for k in ("wall", "cpu", "sim")}
     for r in RUNNERS:
-        label = f"master ({r})" if r != "libcosim" else (
+        label = f"master ({r})" if r not in ("libcosim", "as-libcosim") else \
+            "master (jacobi, no ft)" if r == "as-libcosim" else (
             "libcosim (no observer)" if args.no_observer else "libcosim (fixed step)")
         wall, cpu, sim = med(r, "wall"), med(r, "cpu"), med(r, "sim")
         print(f"  {label:<22} {wall:9.3f} {cpu:9.3f} {sim:9.3f} {1e6 * sim / n:14.1f}"

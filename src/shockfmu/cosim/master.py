@@ -683,66 +683,74 @@ class Master:
             self._end = None
             self._free_saved(saved)
 
+    def _fast_plan(self):
+        """Per unit, what the fast loops use, bound once: no attribute look-ups per call."""
+        return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.n_in, u.inp, u.conns,
+                 u.do_step, u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out, u.keep)
+                for u in self._units]
+
     def _fast_gs_step(self, t, h):
-        """Gauss-Seidel, p = 0, no loops: the hot path with everything bound locally."""
+        """Gauss-Seidel, p = 0, no loops: the hot path with everything bound locally.
+
+        An input from a unit stepped earlier gets that unit's new value before
+        this unit steps, so with p = 0 the feed-through outputs of a unit are
+        consistent with such inputs after its step (no ``ft_earlier`` refresh);
+        those fed by later units are refreshed in one pass at the end.
+        """
         big = self._big
-        for u in self._units:
-            c = u.c
-            if u.n_in:
-                inp = u.inp
+        for u, c, set_real, in_vr, n_in, inp, conns, do_step, get_real, out_vr, n_out, out, \
+                keep in self._plan:
+            if set_real is not None:
                 changed = False
-                for i, J, f, o in u.conns:
+                for i, J, f, o in conns:
                     val = big[J] * f + o
                     if val != inp[i]:
                         inp[i] = val
                         changed = True
                 if changed:
-                    st = u.set_real(c, u.in_vr, u.n_in, inp)
+                    st = set_real(c, in_vr, n_in, inp)
                     if st > 1:
                         raise u.inst.fail("fmi2SetReal", st, t)
-            st = u.do_step(c, t, h, 1)
+            st = do_step(c, t, h, 1)
             if st > 1:
                 raise u.inst.fail("fmi2DoStep", st, t)
-            if u.n_out:
-                st = u.get_real(c, u.out_vr, u.n_out, u.out)
+            if get_real is not None:
+                st = get_real(c, out_vr, n_out, out)
                 if st > 1:
                     raise u.inst.fail("fmi2GetReal", st, t + h)
-            if u.keep:
-                u.step_in = u.inp[:]
-                u.step_out = u.out[:]
-            if u.ft_earlier:
-                self._refresh(u, u.ft_earlier, t + h)
+            if keep:
+                u.step_in = inp[:]
+                u.step_out = out[:]
         for u in self._ft_order:
             self._refresh(u, u.ft_conns, t + h)
 
     def _fast_jacobi_step(self, t, h):
         """Jacobi, p = 0, no loops: every input from t_k, then every unit steps."""
         big = self._big
-        for u in self._units:
-            if u.n_in:
-                inp = u.inp
+        plan = self._plan
+        for u, c, set_real, in_vr, n_in, inp, conns, *_ in plan:
+            if set_real is not None:
                 changed = False
-                for i, J, f, o in u.conns:
+                for i, J, f, o in conns:
                     val = big[J] * f + o
                     if val != inp[i]:
                         inp[i] = val
                         changed = True
                 if changed:
-                    st = u.set_real(u.c, u.in_vr, u.n_in, inp)
+                    st = set_real(c, in_vr, n_in, inp)
                     if st > 1:
                         raise u.inst.fail("fmi2SetReal", st, t)
-        for u in self._units:
-            c = u.c
-            st = u.do_step(c, t, h, 1)
+        for u, c, _s, _v, _n, inp, _c, do_step, get_real, out_vr, n_out, out, keep in plan:
+            st = do_step(c, t, h, 1)
             if st > 1:
                 raise u.inst.fail("fmi2DoStep", st, t)
-            if u.n_out:
-                st = u.get_real(c, u.out_vr, u.n_out, u.out)
+            if get_real is not None:
+                st = get_real(c, out_vr, n_out, out)
                 if st > 1:
                     raise u.inst.fail("fmi2GetReal", st, t + h)
-            if u.keep:
-                u.step_in = u.inp[:]
-                u.step_out = u.out[:]
+            if keep:
+                u.step_in = inp[:]
+                u.step_out = out[:]
         for u in self._ft_order:
             self._refresh(u, u.ft_conns, t + h)
 
@@ -1081,6 +1089,7 @@ class Master:
         ledger = self.ledger
         fast = self.extrapolation == 0 and not self._loops
         self._ft_order = self._feedthrough_order() if fast else []
+        self._plan = self._fast_plan()
         if self.coupling == "implicit":
             self._noset = 0  # the implicit step rolls units back
             step = self._implicit_step

@@ -141,17 +141,22 @@ def test_adaptive_energy_estimate_bounds_the_interface_residual(fmus):
     assert tight.accepted_steps > loose.accepted_steps
 
 
-def test_adaptive_refuses_units_that_cannot_roll_back(fmus, tmp_path):
-    path = tmp_path / "no_state.fmu"
-    with zipfile.ZipFile(fmus["mass_spring"]) as src, zipfile.ZipFile(path, "w") as dst:
+def without_state(fmu, path):
+    """Copy of ``fmu`` at ``path`` that declares canGetAndSetFMUstate="false"."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(path, "w") as dst:
         for info in src.infolist():
             data = src.read(info)
             if info.filename == "modelDescription.xml":
                 data = data.replace(b'canGetAndSetFMUstate="true"',
                                     b'canGetAndSetFMUstate="false"')
             dst.writestr(info, data)
+    return path
+
+
+def test_adaptive_refuses_units_that_cannot_roll_back(fmus, tmp_path):
     system = event_system(fmus)
-    system.component("mass").source = str(path)
+    system.component("mass").source = str(without_state(fmus["mass_spring"],
+                                                        tmp_path / "no_state.fmu"))
     with pytest.raises(CouplingError, match=r"canGetAndSetFMUstate is false for 'mass'"):
         Master(system, algorithm="adaptive").run(0.1, progress=False)
     shutil.rmtree(tmp_path, ignore_errors=True)
@@ -176,16 +181,9 @@ def test_implicit_coupling_is_backward_euler_on_the_oscillator(fmus):
 
 
 def test_implicit_coupling_refuses_units_that_cannot_roll_back(fmus, tmp_path):
-    path = tmp_path / "no_state.fmu"
-    with zipfile.ZipFile(fmus["integrator"]) as src, zipfile.ZipFile(path, "w") as dst:
-        for info in src.infolist():
-            data = src.read(info)
-            if info.filename == "modelDescription.xml":
-                data = data.replace(b'canGetAndSetFMUstate="true"',
-                                    b'canGetAndSetFMUstate="false"')
-            dst.writestr(info, data)
     system = oscillator(fmus)
-    system.component("B").source = str(path)
+    system.component("B").source = str(without_state(fmus["integrator"],
+                                                     tmp_path / "no_state.fmu"))
     with pytest.raises(CouplingError, match=r"coupling 'implicit'.*false for 'B'"):
         Master(system, coupling="implicit").run(0.1, progress=False)
 

@@ -73,6 +73,27 @@ _WARNING = 1
 _DISCARD = 2
 
 
+def _fd_jacobian(evaluate, z, g):
+    """``I - dg/dz`` by forward differences; ``evaluate(zp, j)`` is ``g`` at ``zp`` (``z`` moved in ``j``)."""
+    n = len(z)
+    jac = np.eye(n)
+    for j in range(n):
+        dz = 1e-7 * (1.0 + abs(z[j]))
+        zp = z.copy()
+        zp[j] += dz
+        jac[:, j] -= (evaluate(zp, j) - g) / dz
+    return jac
+
+
+def _newton_delta(jac, r):
+    """The Newton step ``jac^-1 r`` of ``g(z) = z`` (``r = g - z``), or ``None`` if singular."""
+    try:
+        delta = np.linalg.solve(jac, r)
+    except np.linalg.LinAlgError:
+        return None
+    return delta if np.all(np.isfinite(delta)) else None
+
+
 class _Unit:
     """The compiled view of one component: arrays and function pointers."""
 
@@ -456,25 +477,15 @@ class Master:
                     break
                 norm_prev = nn
         nw = 0
-        n = len(z)
         fresh = lp.jacobian is None
         while not converged(z, r) and nw < self.loop_max_iter:
             nw += 1
             stats["newton_iterations"] += 1
             if fresh or lp.jacobian is None:
-                jac = np.eye(n)
-                for j in range(n):
-                    dz = 1e-7 * (1.0 + abs(z[j]))
-                    zp = z.copy()
-                    zp[j] += dz
-                    jac[:, j] -= (self._evaluate_loop(lp, zp, t) - g) / dz
-                lp.jacobian = jac
+                lp.jacobian = _fd_jacobian(lambda zp, j: self._evaluate_loop(lp, zp, t), z, g)
                 stats["jacobians"] += 1
-            try:
-                delta = np.linalg.solve(lp.jacobian, r)
-            except np.linalg.LinAlgError:
-                delta = np.full(n, np.nan)
-            if not np.all(np.isfinite(delta)):
+            delta = _newton_delta(lp.jacobian, r)
+            if delta is None:
                 if fresh:
                     break
                 fresh = True
@@ -840,7 +851,6 @@ class Master:
             z[~np.isfinite(z)] = 0.0
             g = evaluate(z)
             r = g - z
-            n = len(z)
 
             def size(r):
                 m = float(np.max(np.abs(r))) if len(r) else 0.0
@@ -855,23 +865,18 @@ class Master:
             while not converged(z, r) and it < self.loop_max_iter:
                 it += 1
                 if fresh or self._ijac is None:
-                    jac = np.eye(n)
-                    for j in range(n):
-                        dz = 1e-7 * (1.0 + abs(z[j]))
-                        zp = z.copy()
-                        zp[j] += dz
-                        u = self._islots[j][0]
+                    def probe(zp, j):
+                        u = self._islots[j][0]  # only the unit that reads input j steps
                         out = u.out[:]
-                        jac[:, j] -= (evaluate(zp, only=u) - g) / dz
+                        gp = evaluate(zp, only=u)
                         u.out[:] = out  # the other columns see g(z), not this probe
                         probed.add(u.name)
-                    self._ijac = jac
+                        return gp
+
+                    self._ijac = _fd_jacobian(probe, z, g)
                     stats["coupling_jacobians"] += 1
-                try:
-                    delta = np.linalg.solve(self._ijac, r)
-                except np.linalg.LinAlgError:
-                    delta = np.full(n, np.nan)
-                if not np.all(np.isfinite(delta)):
+                delta = _newton_delta(self._ijac, r)
+                if delta is None:
                     if fresh:
                         break
                     fresh = True

@@ -1,6 +1,7 @@
 """The ``shockfmu`` command: build, bench, cosim, reproduce, identify, doctor."""
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -153,6 +154,12 @@ def main(argv=None):
     except ShockFMUError as exc:
         print(f"shockfmu {args.command}: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader of stdout went away (``shockfmu cosim | head``): what was written to
+        # files is complete; stop quietly instead of a traceback at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -72,3 +72,11 @@ def test_implicit_coupling_from_the_command_line(fake_reader, tmp_path, capsys):
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
     assert "implicit coupling" in text and ", 0 steps not converged" in text
+
+
+def test_no_feedthrough_runs_libcosims_algorithm(fake_reader, tmp_path):
+    out = tmp_path / "o"
+    argv = ["system.ssd", "--algorithm", "jacobi", "--no-feedthrough", "--out", str(out),
+            "--no-plots", "--no-progress"]
+    assert cli.main(argv) == 0
+    assert (out / "results.csv").is_file()

@@ -4,7 +4,7 @@
 
     shockfmu cosim [SYSTEM.ssd|.ssp] [--stop-time T] [--step H]
                    [--algorithm gauss-seidel|jacobi|adaptive] [--extrapolation 0|1|2]
-                   [--coupling explicit|implicit] [--tol TOL]
+                   [--coupling explicit|implicit] [--no-feedthrough] [--tol TOL]
                    [--param unit.var=value ...] [--out DIR]
 
 Without a system file it runs the built-in default
@@ -52,6 +52,9 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--coupling", default="explicit", choices=["explicit", "implicit"],
                     help="implicit: every unit steps with its inputs' end-of-step values "
                          "(Newton with rollback), for absorbers with reflected inertia")
+    ap.add_argument("--no-feedthrough", action="store_true",
+                    help="read each output only right after its unit's step (libcosim's "
+                         "fixed-step algorithm; with --algorithm jacobi the results match it)")
     ap.add_argument("--tol", type=float, default=1e-3, help="relative tolerance (adaptive)")
     ap.add_argument("--error-estimate", default="doubling", choices=["doubling", "energy", "both"],
                     help="what the adaptive step control measures")
@@ -137,19 +140,21 @@ def _run(args, workdir):
     system = _load(args, workdir)
     master = Master(system, algorithm=args.algorithm, step=args.step,
                     extrapolation=args.extrapolation, tol=args.tol,
-                    error_estimate=args.error_estimate, coupling=args.coupling)
+                    error_estimate=args.error_estimate, coupling=args.coupling,
+                    feedthrough=not args.no_feedthrough)
     result = master.run(args.stop_time, progress=not args.no_progress)
     text = result.summary(settle=args.settle).format()
-    print(text)
+    lines = [text]
     if args.out is not None:
+        # Files first: a reader of stdout that goes away cannot cost them.
         out = Path(args.out)
         csv = write_csv(result, out / "results.csv", every=args.csv_every)
         (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
-        print(f"  results: {csv}")
-        print(f"  summary: {out / 'summary.txt'}")
+        lines += [f"  results: {csv}", f"  summary: {out / 'summary.txt'}"]
         if not args.no_plots:
-            for kind, path in plot_result(result, out).items():
-                print(f"  plot ({kind}): {path}")
+            lines += [f"  plot ({kind}): {path}"
+                      for kind, path in plot_result(result, out).items()]
+    print("\n".join(lines))
     return 0
 
 

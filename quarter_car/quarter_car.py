@@ -257,22 +257,6 @@ class QuarterCar:
                 if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) > 0.0:
                     y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
                                                     (F, dz_r, 1.0), h)
-        elif h > h_max and h == self.sys._h_last:
-            # A repeated step longer than h_max: the integrator's substeps with the
-            # propagators it caches (advance() with cache), inlined; a substep in which a
-            # tire leaves or meets the road goes back to the integrator to locate it.
-            sys_ = self.sys
-            n, hs = sys_.substeps(h)
-            y1 = (z_s, z_u, dz_s, dz_u, z_r)
-            for _ in range(n):
-                a, b, c, d, r = y1
-                mode = 1 if W + k_t * (r - b) + c_t * (dz_r - d) >= 0.0 else 0
-                y2 = sys_.phi(mode, hs)[1](a, b, c, d, r, F, dz_r, 1.0)
-                g = W + k_t * (y2[4] - y2[1]) + c_t * (dz_r - y2[3])
-                if (g < 0.0) if mode else (g > 0.0):
-                    y2, s = sys_.switch_within(mode, y1, y2, (F, dz_r, 1.0), hs)
-                    switches += s
-                y1 = y2
         else:
             y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r), (F, dz_r, 1.0), h)
         z_s, z_u, dz_s, dz_u, r = y1

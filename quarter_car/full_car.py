@@ -56,6 +56,23 @@ CORNERS = ("fl", "fr", "rl", "rr")
 _LB = 0.45359237  # [kg]
 
 
+def static_tire_loads(m_s, a, b, m_u_f, m_u_r):
+    """Static load of each tire [N], in :data:`CORNERS` order.
+
+    Half the sprung weight's axle share (front ``b / (a + b)``, rear
+    ``a / (a + b)``) plus the corner's unsprung weight.
+
+    Examples
+    --------
+    >>> [round(w, 3) for w in static_tire_loads(1000.0, 1.0, 1.0, 50.0, 50.0)]
+    [2941.995, 2941.995, 2941.995, 2941.995]
+    """
+    L = a + b
+    sprung = (b / L, b / L, a / L, a / L)
+    mu = (m_u_f, m_u_f, m_u_r, m_u_r)
+    return [(0.5 * m_s * sprung[i] + mu[i]) * G_N for i in range(4)]
+
+
 def _suburban():
     L = 130.0 * 0.0254
     m_u_f, m_u_r = 55.0, 75.0
@@ -174,7 +191,6 @@ class FullCar:
 
     def __init__(self, **params):
         self.p = p = check_parameters(self.PARAMETERS, params)
-        L = p["a"] + p["b"]
         d = (p["a"], p["a"], -p["b"], -p["b"])
         e = (0.5 * p["track_f"], -0.5 * p["track_f"], 0.5 * p["track_r"], -0.5 * p["track_r"])
         S = []
@@ -194,8 +210,7 @@ class FullCar:
         springs.append((p["k_arb_f"], tuple(x - y for x, y in zip(S[0], S[1]))))
         springs.append((p["k_arb_r"], tuple(x - y for x, y in zip(S[2], S[3]))))
         dampers = [(cs[i], S[i]) for i in range(4)]
-        sprung = (p["b"] / L, p["b"] / L, p["a"] / L, p["a"] / L)
-        self.W = [(0.5 * p["m_s"] * sprung[i] + mu[i]) * G_N for i in range(4)]
+        self.W = static_tire_loads(p["m_s"], p["a"], p["b"], p["m_u_f"], p["m_u_r"])
         tires = [(3 + i, p["k_t"], p["c_t"], self.W[i]) for i in range(4)]
         self.sys = ContactSystem(
             masses=(p["m_s"], p["I_pitch"], p["I_roll"]) + mu,

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from quarter_car.full_car import CORNERS, static_tire_loads
 from shockfmu.cosim.iso2631 import wk_rms
 
 __all__ = ["ProgressBar", "Result", "Summary", "plot_result", "summarize", "write_csv"]
@@ -241,21 +242,17 @@ def _static_tire_load(par, var):
 
     A quarter car (``m_s``, ``m_u``) carries ``(m_s + m_u) g``; a full car
     (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``; outputs ``F_tire_dyn_fl``
-    ... ``_rr``) carries on each front tire half the sprung weight's front
-    share ``b / (a + b)`` plus its unsprung weight, on each rear tire the
-    same with ``a / (a + b)``: the static loads the full car unit computes.
+    ... ``_rr``) carries on each tire what the full car unit computes
+    (:func:`quarter_car.full_car.static_tire_loads`).
     """
     try:
         if "m_s" in par and "m_u" in par:
             return (float(par["m_s"]) + float(par["m_u"])) * G_N
         corner = var.rpartition("_")[2]
-        if corner in ("fl", "fr", "rl", "rr") and all(
-                k in par for k in ("m_s", "a", "b", "m_u_f", "m_u_r")):
-            a, b = float(par["a"]), float(par["b"])
-            front = corner[0] == "f"
-            share = (b if front else a) / (a + b)
-            m_u = float(par["m_u_f"] if front else par["m_u_r"])
-            return (0.5 * float(par["m_s"]) * share + m_u) * G_N
+        keys = ("m_s", "a", "b", "m_u_f", "m_u_r")
+        if corner in CORNERS and all(k in par for k in keys):
+            loads = static_tire_loads(*(float(par[k]) for k in keys))
+            return loads[CORNERS.index(corner)]
     except (TypeError, ValueError, ZeroDivisionError):
         return None
     return None

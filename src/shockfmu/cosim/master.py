@@ -85,6 +85,17 @@ def _fd_jacobian(evaluate, z, g):
     return jac
 
 
+def _max_abs(r):
+    """Largest ``|r_i|`` (0 for no unknowns, ``inf`` when not finite)."""
+    m = float(np.max(np.abs(r))) if len(r) else 0.0
+    return m if math.isfinite(m) else math.inf
+
+
+def _converged(z, r, tol):
+    """Every residual finite and within ``tol`` relative to its unknown (floor 1)."""
+    return bool(np.all(np.isfinite(r)) and np.all(np.abs(r) <= tol * (1.0 + np.abs(z))))
+
+
 def _newton_delta(jac, r):
     """The Newton step ``jac^-1 r`` of ``g(z) = z`` (``r = g - z``), or ``None`` if singular."""
     try:
@@ -445,12 +456,9 @@ class Master:
         tol = self.loop_tol
 
         def converged(z, r):
-            return bool(np.all(np.isfinite(r)) and np.all(np.abs(r) <= tol * (1.0 + np.abs(z))))
+            return _converged(z, r, tol)
 
-        def norm(r):
-            m = float(np.max(np.abs(r))) if len(r) else 0.0
-            return m if math.isfinite(m) else math.inf
-
+        norm = _max_abs
         g = self._evaluate_loop(lp, z, t)
         r = g - z
         fp = 0
@@ -549,16 +557,16 @@ class Master:
         # Only a source output that itself has feed-through can change in a sweep.
         src = {u.name: {self._owner[J] for _i, J, _f, _o in u.ft_conns if self._ft_slot[J]}
                - {u.name} for u in self._units if u.ft_conns}
-        order, done = [], set()
+        order = []
         pending = [u for u in self._units if u.ft_conns]
         while pending:
-            ready = [u for u in pending if not (src[u.name] & {v.name for v in pending})]
+            waiting = {u.name for u in pending}
+            ready = [u for u in pending if not src[u.name] & waiting]
             if not ready:  # a cycle: the graph reports it as a loop, never reached
                 raise CouplingError("feed-through connections form a cycle: "
-                                    + ", ".join(u.name for u in pending))
+                                    + ", ".join(sorted(waiting)))
             order += ready
-            done |= {u.name for u in ready}
-            pending = [u for u in pending if u.name not in done]
+            pending = [u for u in pending if u not in ready]
         return order
 
     def _initialize(self, t):
@@ -852,13 +860,10 @@ class Master:
             g = evaluate(z)
             r = g - z
 
-            def size(r):
-                m = float(np.max(np.abs(r))) if len(r) else 0.0
-                return m if math.isfinite(m) else math.inf
-
             def converged(z, r):
-                return bool(np.all(np.abs(r) <= tol * (1.0 + np.abs(z))))
+                return _converged(z, r, tol)
 
+            size = _max_abs
             best = (size(r), z)
             fresh = self._ijac is None
             it = stalled = 0
@@ -1094,7 +1099,7 @@ class Master:
         ledger = self.ledger
         fast = self.extrapolation == 0 and not self._loops
         self._ft_order = self._feedthrough_order() if fast else []
-        self._plan = self._fast_plan()
+        self._plan = self._fast_plan() if fast else []
         if self.coupling == "implicit":
             self._noset = 0  # the implicit step rolls units back
             step = self._implicit_step

@@ -100,7 +100,7 @@ def build_c_quarter_car(dest_dir, cc=None):
     return fmu
 
 
-def ensure_c_quarter_car(dest_dir, cc=None):
+def ensure_c_quarter_car(dest_dir, cc=None, force=False):
     """``<dest_dir>/quarter_car_c.fmu``, built first when missing or built from other sources.
 
     Parameters
@@ -108,6 +108,8 @@ def ensure_c_quarter_car(dest_dir, cc=None):
     dest_dir : str or Path
     cc : str, optional
         C compiler (see :func:`build_c_quarter_car`).
+    force : bool
+        Build even when up to date.
 
     Returns
     -------
@@ -120,10 +122,11 @@ def ensure_c_quarter_car(dest_dir, cc=None):
         When it must be built and cannot be.
     """
     fmu = Path(dest_dir) / (MODEL_IDENTIFIER + ".fmu")
-    try:
-        with zipfile.ZipFile(fmu) as zf:
-            if zf.read(STAMP_PATH).decode().strip() == source_stamp():
-                return fmu, False
-    except (OSError, KeyError, zipfile.BadZipFile):
-        pass
+    if not force:
+        try:
+            with zipfile.ZipFile(fmu) as zf:
+                if zf.read(STAMP_PATH).decode().strip() == source_stamp():
+                    return fmu, False
+        except (OSError, KeyError, zipfile.BadZipFile):
+            pass  # missing or not ours: build it
     return build_c_quarter_car(dest_dir, cc), True

@@ -23,7 +23,7 @@ def _parse_params(items):
 
 
 def _cmd_build(args):
-    from quarter_car.c_build import MODEL_IDENTIFIER, build_c_quarter_car, ensure_c_quarter_car
+    from quarter_car.c_build import MODEL_IDENTIFIER, ensure_c_quarter_car
     from shockfmu.errors import BuildError
     from shockfmu.fmu.build import build_all, default_fmu_dir
 
@@ -37,10 +37,7 @@ def _cmd_build(args):
         # The quarter car written in C (not a pythonfmu unit): the built-in scenario's
         # vehicle when a C compiler is at hand.
         try:
-            if args.force:
-                path, built = build_c_quarter_car(default_fmu_dir()), True
-            else:
-                path, built = ensure_c_quarter_car(default_fmu_dir())
+            path, built = ensure_c_quarter_car(default_fmu_dir(), force=args.force)
         except BuildError as exc:
             if MODEL_IDENTIFIER in args.names:
                 raise

@@ -25,7 +25,7 @@ import statistics
 import time
 
 from shockfmu.cosim import Master
-from shockfmu.cosim.defaults import default_system
+from shockfmu.cosim.defaults import default_system, vehicle_fmu
 from shockfmu.cosim.results import summarize
 
 
@@ -53,7 +53,8 @@ def main():
     ap.add_argument("--steps", type=float, nargs="+", default=[2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3])
     args = ap.parse_args()
 
-    default_step = default_system(duration=1.0).step_size
+    default = default_system(duration=1.0)
+    default_step = default.step_size
     runs = {"default": (default_step, "auto"), "pythonfmu car": (default_step, "python"),
             "baseline": (1e-3, "python")}
     for h, vehicle in runs.values():
@@ -63,14 +64,13 @@ def main():
         for k, (h, vehicle) in runs.items():  # interleaved: a drift touches all alike
             walls[k].append(timed_run(args.duration, h, vehicle)[0])
     base = statistics.median(walls["baseline"])
-    print(f"{default_system(duration=1.0).name}: {args.duration:g} s simulated, "
+    print(f"{default.name}: {args.duration:g} s simulated, "
           f"median of {args.repeat}")
     print(f"  {'run':<16}{'vehicle':>10}{'step [ms]':>10}{'wall [s]':>10}{'x real time':>13}"
           f"{'us/step':>9}{'/ baseline':>12}")
     for k, (h, vehicle) in runs.items():
         w = statistics.median(walls[k])
-        kind = {"auto": default_system(duration=1.0).name.split("(")[1].split(")")[0],
-                "python": "pythonfmu"}.get(vehicle, vehicle)
+        kind = vehicle_fmu(vehicle)[1]
         print(f"  {k:<16}{kind:>10}{h * 1e3:10.3g}{w:10.2f}{args.duration / w:13.1f}"
               f"{1e6 * w * h / args.duration:9.0f}{w / base:12.2f}")
 

@@ -407,8 +407,9 @@ def test_two_builds_from_different_sources_run_their_own_code(extracted, tmp_pat
     doubled = build.copy_sources(tmp_path / "doubled")
     viscous = doubled / "shockfmu" / "physics" / "viscous.py"
     text = viscous.read_text()
-    assert "J = c * v * h" in text
-    viscous.write_text(text.replace("J = c * v * h", "J = 2.0 * c * v * h"))
+    coefficient = 'c = self.p["c_rebound"] if v > 0.0 else self.p["c_jounce"]'
+    assert text.count(coefficient) == 2  # the force and the step
+    viscous.write_text(text.replace(coefficient, f"c = 2.0 * ({coefficient[4:]})"))
     unit = registry.UNITS["viscous"]
     paths = [build.build_unit(unit, tmp_path / d, source_root=src)
              for d, src in (("a", original), ("b", doubled))]

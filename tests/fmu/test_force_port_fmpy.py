@@ -6,8 +6,12 @@ more power than they took in: each FMU is driven by a sine displacement (``x``,
 is compared with the FMU's own ``E_mech`` at the end. ``F`` is read after each
 ``fmi2DoStep`` (the value at ``t + h``), as a host recording outputs does.
 
-Tolerance: 1e-4, the issue's acceptance; the identity itself holds to rounding
-(each step books ``F v h`` from the same impulse), measured 1e-13.
+Tolerance: 1e-4, the issue's acceptance. Read after the step, ``F`` is the force
+at ``t + h`` and the sum is the rectangle rule of the booked work: measured
+8e-6 relative at 1e-5 s for the rectifiers, first order in the step (the exact
+identity, for ``F`` read after setting the inputs, is tested on the cores in
+``tests/physics/test_energy_port.py``). Before the fix the rectifier rows gave
+1.075, 1.129 and 1.077.
 """
 
 import math

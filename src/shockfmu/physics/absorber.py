@@ -12,16 +12,24 @@ An absorber's force is the sum of
 
 Inputs are held constant over a communication step (zero-order hold, the FMI
 co-simulation default), so every force of a step acts at the held velocity
-``v``: the step's mechanical work is ``v J`` with ``J`` its impulse, and the
-force port reports the mean force ``F = J / h``. After ``step(t, h)`` that is
-the force of the step just taken; after new inputs are set (:meth:`evaluate`)
-it is the force of the coming step, predicted for a step as long as the last
-one by the same step function. So ``F v h`` summed over the steps is ``E_mech``
-(to rounding) whichever way a host reads the port. A rigidly driven inertia
-``m`` sees its velocity jump at each communication point; the jump's impulse
-``m (v_k - v_{k-1})`` acts at ``v_k``, and the part ``m (v_k - v_{k-1})^2 / 2``
-of its work that is not kinetic energy is booked as loss (it vanishes as the
-step goes to zero). The same holds for a flywheel a rigid clutch takes along.
+``v``: the step's mechanical work is ``v J`` with ``J`` its impulse. A rigidly
+driven inertia ``m`` sees its velocity jump at each communication point; the
+jump's impulse ``m (v_k - v_{k-1})`` acts at ``v_k``, and the part
+``m (v_k - v_{k-1})^2 / 2`` of its work that is not kinetic energy is booked as
+loss (it vanishes with the step). The same holds for a flywheel that a rigid
+clutch takes along.
+
+The force port, read
+
+* **after new inputs are set** (:meth:`evaluate`, what a host that hands ``F``
+  on within the step reads): the mean force ``J / h`` of the coming step,
+  predicted for a step as long as the last one by the same step function, so
+  ``F v h`` is exactly the work that step books;
+* **after** ``step(t, h)`` (the value at ``t + h``): the force at ``t + h``,
+  inertia terms from the step's own velocity jump (``a = (v_k - v_{k-1}) /
+  h_{k-1}``), the best value for a host that holds it over the next step.
+  ``sum F v_held h`` then differs from ``E_mech`` only by the rectangle rule's
+  error, which vanishes with the step.
 
 Energy ledger (every term a state, so get/set state restores it)::
 
@@ -121,6 +129,7 @@ class AbsorberBase:
             "t": 0.0,
             "v_prev": 0.0,  # input velocity of the previous step [m/s]
             "h_prev": 0.0,  # length of the previous step [s]
+            "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -178,6 +187,20 @@ class AbsorberBase:
         return None
 
     # --- evaluation -----------------------------------------------------------
+    def _accel(self, v):
+        """Acceleration of the rigidly driven parts [m/s^2] seen with input velocity ``v``.
+
+        Evaluated after a step with its own input it is that step's velocity
+        jump over the previous interval (``a_last``), so a host reading ``F``
+        right after ``fmi2DoStep`` sees the inertia force the step applied;
+        with a new input, the backward difference ``(v - v_prev) / h_prev``.
+        """
+        s = self.s
+        if v == s["v_prev"]:
+            return s["a_last"]
+        h = s["h_prev"]
+        return (v - s["v_prev"]) / h if h > 0.0 else 0.0
+
     def _housing_force(self, v, a, f_fric=None):
         """Instantaneous housing force [N] at velocity ``v`` and acceleration ``a``.
 
@@ -198,6 +221,20 @@ class AbsorberBase:
         a host applies over the step is the force whose work the core books.
         Before the first step no step length is known and ``F`` is the
         instantaneous force (inertia terms zero).
+
+        Examples
+        --------
+        >>> from shockfmu.physics.viscous import ViscousAbsorber
+        >>> a = ViscousAbsorber(m_rack=2.0)
+        >>> a.inputs[1] = 0.1
+        >>> a.evaluate(); a.step(0.0, 0.01)
+        >>> a.inputs[1] = 0.2  # the next step's input: F is that step's mean force
+        >>> a.evaluate(); F = a.outputs[0]
+        >>> round(F, 9)  # c v + m (v - v_prev) / h = 5000 * 0.2 + 2 * 0.1 / 0.01
+        1020.0
+        >>> E0 = a.s["E_mech"]; a.step(0.01, 0.01)
+        >>> round(a.s["E_mech"] - E0, 9) == round(F * 0.2 * 0.01, 9)
+        True
         """
         inp = self.inputs
         v = inp[1]
@@ -218,13 +255,13 @@ class AbsorberBase:
     def _write_outputs(self, v, R, f_fric, F_mean=None):
         """Outputs for input velocity ``v``, load ``R`` and friction ``f_fric``.
 
-        ``F_mean`` is the force to report (the mean over a step); ``None``
-        gives the instantaneous force. The electrical outputs are the
-        instantaneous values of the current state.
+        ``F_mean`` is the force to report (the predicted mean of the coming
+        step); ``None`` gives the instantaneous force. The electrical outputs
+        are the instantaneous values of the current state.
         """
         F_tr, i, omega, e_term = self._trans_force(v, R)
         if F_mean is None:
-            F = F_tr + self._housing_force(v, 0.0, f_fric)
+            F = F_tr + self._housing_force(v, self._accel(v), f_fric)
         else:
             F = F_mean
         s = self.s
@@ -296,6 +333,7 @@ class AbsorberBase:
             s["E_mech"] += F_mean * v * h
             s["E_harv"] += E_load
             s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
+            s["a_last"] = dv / (s["h_prev"] or h)  # (this step's own on the first step)
             s["v_prev"] = v
             s["h_prev"] = h
             s["t"] = t + h
@@ -308,8 +346,8 @@ class AbsorberBase:
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
 
-        Afterwards ``F`` is the mean force of the step (``F v h`` is the step's
-        mechanical energy) and the other outputs are the values at ``t + h``.
+        Afterwards the outputs are the values at ``t + h`` (see the module
+        docstring for the force port).
         """
         inp = self.inputs
         v = inp[1]
@@ -331,8 +369,8 @@ class AbsorberBase:
         self.s = new
         try:
             if self._housing[3]:
-                self._record(new["t"], v, R, F_mean)
-            self._write_outputs(v, R, f_fric, F_mean)
+                self._record(new["t"], v, R)
+            self._write_outputs(v, R, f_fric)
         except (ArithmeticError, ValueError) as exc:
             self.s = old
             self.outputs[:] = saved_outputs
@@ -346,9 +384,10 @@ class AbsorberBase:
             return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         return None
 
-    def _record(self, t, v, R, F):
-        """Append the undelayed force ``F`` and the voltage at ``t`` to the delay history."""
-        e_term = self._trans_force(v, R)[3]
+    def _record(self, t, v, R):
+        """Append the undelayed force and voltage at ``t`` to the delay history."""
+        F_tr, _, _, e_term = self._trans_force(v, R)
+        F = F_tr + self._housing_force(v, self._accel(v))
         hist = self.s["hist"]
         hist.append([t, F, e_term])
         keep = t - 2.0 * self.p["t_delay"]

@@ -176,7 +176,9 @@ class _RectifierBase(AbsorberBase):
         )
 
     def _trans_state(self):
-        return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0}
+        # a_fly: acceleration of the rotating side that the last step's rigid clutch
+        # imposed, (u - v_s0) / h_prev, for the force at the end of the step.
+        return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
 
     def c_g(self, R_tot):
         """Generator damping at the input [N s/m] for total resistance ``R_tot``."""
@@ -221,10 +223,18 @@ class _RectifierBase(AbsorberBase):
             i, V = self._electrical(v_s, R, R_tot)
             return sgn * max(F, 0.0), i, self.n * v_s, V
         if u >= v_s and u > 0.0:
-            # Engaged (or engaging: the rotating side is brought up to u).
+            # Engaged (or engaging: the rotating side is brought up to u), with the
+            # inertia force of the rotating side: after a step with this input, the
+            # acceleration that step imposed (negative when it re-engaged at a lower
+            # speed); with a new input, the backward difference. The clutch only pushes.
+            if v == s["v_prev"]:
+                a = s["a_fly"]
+            else:
+                h = s["h_prev"]
+                a = (u - v_s) / h if h > 0.0 else 0.0
             i, V = self._electrical(u, R, R_tot)
-            F = self.n * p["k_t"] * i / self.eta + p["f_10"]
-            return sv * F, i, self.n * u, V
+            F = self.m_s * a + self.n * p["k_t"] * i / self.eta + p["f_10"]
+            return sv * max(F, 0.0), i, self.n * u, V
         i, V = self._electrical(v_s, R, R_tot)
         return 0.0, i, self.n * v_s, V
 
@@ -258,6 +268,10 @@ class _RectifierBase(AbsorberBase):
         int_v2 = 0.0
         int_v = 0.0
         t_lock = 0.0  # time spent locked to the input in this step
+        # The acceleration the clutch imposes when locked at the end (else unused), over
+        # the interval before (this step's own on the first step, as a host starting
+        # from rest sees the spin-up).
+        s["a_fly"] = (u - v0) / (s["h_prev"] or h) if u > 0.0 else 0.0
         if u >= v0 and u > 0.0:
             # The clutch takes the rotating side up to u at the communication point: its
             # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
@@ -309,6 +323,7 @@ class _RectifierBase(AbsorberBase):
         if R_tot == math.inf and i != 0.0:  # open circuit: the current stops at once
             acc[2] += 0.5 * p["L"] * i * i
             i = 0.0
+        s["a_fly"] = (u - v_s) / (s["h_prev"] or h) if u > 0.0 else 0.0
         if not compliant and u >= v_s and u > 0.0:
             self._take_up(u, v_s, acc)
             v_s = u

@@ -164,7 +164,7 @@ class RackPinionAbsorber(AbsorberBase):
         if self.rigid:
             i = self._current(v, R_tot)
             sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-            F = self.n * p["k_t"] * i / p["eta"] + p["f_10"] * sv
+            F = self.m1 * self._accel(v) + self.n * p["k_t"] * i / p["eta"] + p["f_10"] * sv
             return F, i, self.n * v, self._voltage(i, R, v)
         v1 = s["v1"]
         i = self._current(v1, R_tot)

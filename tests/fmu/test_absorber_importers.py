@@ -62,6 +62,8 @@ def test_fmpy_libcosim_c_host_agree(name, fmus):
     assert_same(r_fmpy, ref, 1e-12, f"{name} fmpy vs core")
     r_cosim = hosts.run_libcosim(fmus[name], inputs, OUTS, STEP)
     assert_same(r_cosim, r_fmpy, 1e-9, f"{name} libcosim vs fmpy")
-    r_c = hosts.run_c_host(fmus[name], inputs, OUTS, STEP)
+    # The C host starts with PATH=/usr/bin:/bin only (no LD_PRELOAD, no PYTHONHOME):
+    # the FMU as a tool user drags it in.
+    r_c = hosts.run_c_host(fmus[name], inputs, OUTS, STEP, bare=True)
     assert_same(r_c, r_fmpy, 1e-9, f"{name} C host vs fmpy")
     assert max(r_fmpy["E_mech"]) > 0

@@ -9,8 +9,22 @@ One FMU per unit. Inside ``resources/`` it carries
   ``shockfmu.errors`` and ``quarter_car`` (plus :mod:`shockfmu.fmu.slave`),
   with ``shockfmu.``/``quarter_car`` imports rewritten to the unique name;
 * ``pythonfmu/`` and ``slavemodule.txt`` -- pythonfmu's loader;
+* ``shockfmu_interpreter.txt`` -- the interpreter record: the shared
+  libpython, home, executable and standard library of the Python that built
+  the FMU;
 * ``shockfmu_build.json`` -- the build stamp (what was bundled, from which
   sources, by which builder).
+
+Self-contained binaries: on Linux, with a C compiler at hand, the FMU's
+``binaries/linux64/<id>.so`` is the C front ``fmu/front/shockfmu_front.c``
+and pythonfmu's export library lies beside it as ``pythonfmu-export.so``. The
+front loads the recorded libpython when the host has no Python, starts the
+interpreter with the recorded home, keeps one Python thread state per host
+thread and forwards every ``fmi2*`` call; a missing interpreter makes
+``fmi2Instantiate`` log why and return NULL. So the FMU runs in a host that
+is not Python with a bare environment. Without a compiler the FMU keeps
+pythonfmu's binary (runs in Python hosts, and in others only with the
+environment ``shockfmu doctor`` prints).
 
 Why a unique package name: pythonfmu runs all FMUs of a process in one
 interpreter, so two FMUs bundling a module of the same name would silently
@@ -35,7 +49,9 @@ import math
 import os
 import re
 import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import uuid
 import zipfile
@@ -49,14 +65,24 @@ from shockfmu.errors import BuildError
 from shockfmu.fmu import registry
 
 #: Bumped when the layout of the FMU or the slave protocol changes.
-BUILDER_VERSION = "1"
+BUILDER_VERSION = "2"
 RUNTIME_PREFIX = "shockfmu_rt_"
 STAMP_NAME = "shockfmu_build.json"
 STAMP_ARCNAME = f"resources/{STAMP_NAME}"
+#: The interpreter record the C front reads (``key=value`` lines).
+INTERPRETER_RECORD = "shockfmu_interpreter.txt"
+RECORD_ARCNAME = f"resources/{INTERPRETER_RECORD}"
+#: Name of pythonfmu's export library beside the front in ``binaries/linux64``.
+INNER_LIBRARY = "pythonfmu-export.so"
 
 _HERE = Path(__file__).resolve().parent
+FRONT_SOURCE = _HERE / "front" / "shockfmu_front.c"
+#: Flags of the front: a position-independent shared library exporting only fmi2*.
+FRONT_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-shared", "-fPIC",
+                "-fvisibility=hidden")
+FRONT_LIBS = ("-ldl", "-lpthread")
 # Builder sources whose change makes every FMU stale (slave.py is bundled, hence hashed).
-_BUILDER_FILES = (_HERE / "build.py", _HERE / "modeldescription.py")
+_BUILDER_FILES = (_HERE / "build.py", _HERE / "modeldescription.py", FRONT_SOURCE)
 
 _FROM_RE = re.compile(r"^(\s*from\s+)(shockfmu|quarter_car)(?=[\s.])", re.M)
 _IMPORT_RE = re.compile(r"^(\s*import\s+)(shockfmu|quarter_car)(?=\.)", re.M)
@@ -304,6 +330,9 @@ def plan_bundle(unit, source_root=None):
     full.update(f"\0pythonfmu {pythonfmu.__version__}\0".encode())
     for f in _BUILDER_FILES:
         full.update(f.read_bytes())
+    # Another interpreter, or a compiler appearing or going, changes the binary.
+    full.update(interpreter_record().encode())
+    full.update(repr(_front_compiler()).encode())
     return Plan(unit, files, hash8, full.hexdigest())
 
 
@@ -341,6 +370,95 @@ def rewrite_imports(text, package):
                 raise BuildError(f"line {node.lineno}: 'from {node.module} import ...' was "
                                  "not rewritten (put it at the start of a line)")
     return out
+
+
+# ------------------------------------------------------------ the C front
+def interpreter_record():
+    """The interpreter record of the running Python, as the C front reads it.
+
+    Returns
+    -------
+    str
+        ``key=value`` lines: ``version``, ``libpython`` (empty when this Python
+        has no shared libpython), ``home`` (``sys.base_prefix``, with
+        ``:exec_prefix`` when that differs), ``executable`` (the interpreter
+        of the project's environment, so a venv's site-packages are found)
+        and ``stdlib`` (checked by the front before it starts Python: a
+        missing standard library would make Python abort the host).
+    """
+    from shockfmu.fmu.hosts import HostError, find_libpython
+
+    try:
+        lib = str(find_libpython())
+    except HostError:
+        lib = ""
+    home = sys.base_prefix
+    if sys.base_exec_prefix != sys.base_prefix:
+        home = f"{sys.base_prefix}{os.pathsep}{sys.base_exec_prefix}"
+    values = {
+        "version": sys.version.split()[0],
+        "libpython": lib,
+        "home": home,
+        "executable": sys.executable,
+        "stdlib": sysconfig.get_path("stdlib"),
+    }
+    head = "# The Python this FMU was built with; read by binaries/linux64/<id>.so.\n"
+    return head + "".join(f"{k}={v}\n" for k, v in values.items())
+
+
+def _front_compiler():
+    """The C compiler for the front, or None (not Linux, or no compiler)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    from shockfmu.fmu.hosts import find_c_compiler
+
+    return find_c_compiler()
+
+
+def _front_cache_dir():
+    return Path(tempfile.gettempdir()) / f"shockfmu-front-{os.getuid()}"
+
+
+def compile_front(build_dir=None):
+    """Compile the C front of self-contained FMUs, reusing an earlier build.
+
+    Parameters
+    ----------
+    build_dir : path-like, optional
+        Where the library goes; default a cache folder under the system
+        temp directory.
+
+    Returns
+    -------
+    Path or None
+        The shared library ``shockfmu_front-<hash>.so`` (the hash covers
+        source, compiler and flags), or None when there is no C compiler or
+        the platform is not Linux.
+
+    Raises
+    ------
+    BuildError
+        If the compiler fails, with its messages.
+    """
+    compiler = _front_compiler()
+    if compiler is None:
+        return None
+    code = FRONT_SOURCE.read_bytes()
+    digest = hashlib.sha256(code + repr((compiler, FRONT_CFLAGS, FRONT_LIBS)).encode()
+                            ).hexdigest()[:16]
+    build_dir = Path(build_dir) if build_dir is not None else _front_cache_dir()
+    build_dir.mkdir(parents=True, exist_ok=True)
+    lib = build_dir / f"shockfmu_front-{digest}.so"
+    if lib.is_file():
+        return lib
+    tmp = build_dir / f".shockfmu_front-{digest}-{os.getpid()}.so"
+    cmd = [*compiler, *FRONT_CFLAGS, "-o", str(tmp), str(FRONT_SOURCE), *FRONT_LIBS]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        raise BuildError(f"compiling the FMU front failed ({' '.join(cmd)}):\n{proc.stderr}")
+    os.replace(tmp, lib)
+    return lib
 
 
 # ------------------------------------------------------------------- building
@@ -525,8 +643,10 @@ def build_unit(unit, dest_dir=None, *, source_root=None, name=None, plan=None):
             script.write_text(_SCRIPT.format(
                 name=fmu_name, unit=unit, builder=BUILDER_VERSION, package=plan.package,
                 module=plan.module, cls=clsname, identifier=identifier), encoding="utf-8")
+            front = compile_front()
             stamp = {
                 "builder": BUILDER_VERSION,
+                "self_contained": front is not None,
                 "stamp": plan.stamp,
                 "unit": unit,
                 "name": fmu_name,
@@ -560,12 +680,20 @@ def build_unit(unit, dest_dir=None, *, source_root=None, name=None, plan=None):
             _forget_modules(stage)
         final = dest_dir / f"{fmu_name}.fmu"
         tmp_fmu = dest_dir / f".{fmu_name}.fmu.{os.getpid()}.tmp"
+        linux_binary = f"binaries/linux64/{identifier}.so"
         try:
             with zipfile.ZipFile(raw) as src, \
                     zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as dst:
                 dst.writestr("modelDescription.xml", xml)
+                dst.writestr(RECORD_ARCNAME, interpreter_record())
                 for info in src.infolist():
-                    if info.filename != "modelDescription.xml":
+                    if info.filename == "modelDescription.xml":
+                        continue
+                    if front is not None and info.filename == linux_binary:
+                        # pythonfmu's library moves aside; the front takes its name.
+                        dst.writestr(f"binaries/linux64/{INNER_LIBRARY}", src.read(info))
+                        dst.write(front, linux_binary)
+                    else:
                         dst.writestr(info.filename, src.read(info))
             os.replace(tmp_fmu, final)
         finally:

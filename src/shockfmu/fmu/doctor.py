@@ -1,12 +1,18 @@
 """``shockfmu doctor``: what another FMI tool needs to load shockfmu's FMUs.
 
-shockfmu's FMUs are pythonfmu FMUs: their binary runs Python code in the
-interpreter of the process that loads it and does not link libpython.  A
-Python host (fmpy, libcosimpy) provides that interpreter; any other tool
-(a C/C++ master, a commercial FMI importer) must be started with libpython
-preloaded and the interpreter's home and site-packages set.  The doctor
-prints those values for the *running* interpreter, ready to paste, and checks
-that the pieces exist.
+shockfmu's FMUs are pythonfmu FMUs. Built with a C compiler at hand, their
+linux64 binary is shockfmu's C front (see :mod:`shockfmu.fmu.build`): it
+loads the libpython recorded in the FMU and starts that interpreter itself,
+so the FMU runs as it is in any FMI tool on the machine that built it. The
+doctor reports, per FMU in the FMU folder, whether it is self-contained and
+whether what its record names still exists.
+
+pythonfmu's own binary (an FMU built without a C compiler) runs Python code
+in the interpreter of the process that loads it and does not link libpython:
+a Python host (fmpy, libcosimpy) provides that interpreter; any other tool
+must be started with libpython preloaded and the interpreter's home and
+site-packages set. The doctor prints those values for the *running*
+interpreter, ready to paste, and checks that the pieces exist.
 
 Examples
 --------
@@ -22,6 +28,8 @@ import importlib
 import shlex
 import sys
 import sysconfig
+import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from shockfmu.fmu.hosts import (
@@ -32,7 +40,90 @@ from shockfmu.fmu.hosts import (
     host_environment,
 )
 
-__all__ = ["check", "export_block", "main", "one_liner"]
+__all__ = ["FMUStatus", "check", "export_block", "fmu_status", "main", "one_liner"]
+
+
+@dataclass
+class FMUStatus:
+    """Whether one FMU runs in an FMI tool as it is.
+
+    Attributes
+    ----------
+    name : str
+        File name without ``.fmu``.
+    kind : str
+        ``"pythonfmu with the shockfmu front"``, ``"pythonfmu binary only"``
+        or ``"native"`` (no Python inside, e.g. the C quarter car).
+    self_contained : bool
+        True when the FMU needs no environment from the host: native, or the
+        front with every piece its record names present.
+    problems : list of str
+        What is missing, one line each.
+    """
+
+    name: str
+    kind: str
+    self_contained: bool
+    problems: list = field(default_factory=list)
+
+
+def _read_record(zf):
+    from shockfmu.fmu.build import RECORD_ARCNAME
+
+    try:
+        text = zf.read(RECORD_ARCNAME).decode("utf-8")
+    except KeyError:
+        return None
+    return dict(line.split("=", 1) for line in text.splitlines()
+                if "=" in line and not line.startswith("#"))
+
+
+def fmu_status(fmu_dir=None):
+    """Report every ``*.fmu`` of `fmu_dir` (default the FMU folder of ``shockfmu build``).
+
+    Parameters
+    ----------
+    fmu_dir : path-like, optional
+        Folder of the FMUs.
+
+    Returns
+    -------
+    list of FMUStatus
+        One per FMU, sorted by name.
+    """
+    from shockfmu.fmu.build import INNER_LIBRARY, default_fmu_dir
+
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+    rows = []
+    for path in sorted(fmu_dir.glob("*.fmu")):
+        try:
+            with zipfile.ZipFile(path) as zf:
+                names = set(zf.namelist())
+                record = _read_record(zf)
+        except (OSError, zipfile.BadZipFile) as exc:
+            rows.append(FMUStatus(path.stem, "unreadable", False, [f"{path}: {exc}"]))
+            continue
+        pythonfmu = "resources/slavemodule.txt" in names
+        if not pythonfmu:
+            rows.append(FMUStatus(path.stem, "native", True))
+        elif f"binaries/linux64/{INNER_LIBRARY}" not in names or record is None:
+            rows.append(FMUStatus(path.stem, "pythonfmu binary only", False, [
+                "built without the C front (no C compiler at build time): a non-Python "
+                "host needs the environment below; rebuild with a C compiler: "
+                "shockfmu build --force"]))
+        else:
+            problems = []
+            lib = record.get("libpython", "")
+            if not lib:
+                problems.append("built by a Python without a shared libpython")
+            elif not Path(lib).is_file():
+                problems.append(f"libpython {lib} does not exist")
+            stdlib = Path(record.get("stdlib", ""))
+            if not (stdlib / "os.py").is_file():
+                problems.append(f"standard library {stdlib} does not exist")
+            rows.append(FMUStatus(path.stem, "pythonfmu with the shockfmu front",
+                                  not problems, problems))
+    return rows
 
 
 def export_block(env):
@@ -194,12 +285,23 @@ def main(argv=None):
         print(f"PYTHONHOME  {env['PYTHONHOME']}")
         print(f"PYTHONPATH  {env['PYTHONPATH']}")
         print()
+        print("# Needed only by FMUs that are NOT self-contained (see the list below),")
         print("# before starting an FMI tool that is not Python, in the same shell")
         print("# (LD_PRELOAD then applies to every program that shell starts):")
         print(export_block(env))
         print()
         print("# or for one command:")
         print(one_liner(env))
+    rows = fmu_status()
+    if rows:
+        print()
+        print("FMUs (a self-contained FMU needs none of the above in any FMI tool):")
+        for row in rows:
+            state = "self-contained" if row.self_contained else "NOT self-contained"
+            print(f"  {row.name:<16} {state:<19} {row.kind}")
+            for p in row.problems:
+                print(f"  {'':<16} problem: {p}")
+                problems.append(f"{row.name}.fmu: {p}")
     print()
     for line in oks:
         print(f"ok: {line}")

@@ -52,6 +52,7 @@ from shockfmu.errors import ParameterError, ShockFMUError
 from shockfmu.fmu.callbacks import logging_callbacks
 
 __all__ = [
+    "BARE_ENVIRONMENT",
     "HostError",
     "HostWarning",
     "communication_points",
@@ -81,6 +82,9 @@ C_HOST_EXIT_CODES = {
 _C_HOST_SOURCE = Path(__file__).resolve().parents[3] / "tests" / "c_host" / "fmu_host.c"
 
 _INSTANCE_NAME = "dut"
+
+#: The environment of a host started by ``env -i PATH=/usr/bin:/bin``.
+BARE_ENVIRONMENT = {"PATH": "/usr/bin:/bin"}
 
 #: Line ``fmu_host`` prints on stdout once its output file is complete.
 _OUTPUTS_COMPLETE = "fmu_host: outputs complete"
@@ -790,6 +794,7 @@ def run_c_host(
     env=None,
     timeout=None,
     allow_unload_crash=False,
+    bare=False,
 ):
     """Step an FMU in the C importer ``fmu_host``, in its own process.
 
@@ -814,8 +819,9 @@ def run_c_host(
         A built ``fmu_host``; default: :func:`compile_c_host` into a cache
         directory under the system temp directory.
     env : mapping of str to str, optional
-        Environment for the host; default ``os.environ``.  The variables of
-        :func:`host_environment` are merged in either way.
+        Environment for the host; default ``os.environ``, or
+        :data:`BARE_ENVIRONMENT` when `bare`.  Unless `bare`, the variables
+        of :func:`host_environment` are merged in.
     timeout : float, optional
         Seconds before the host is killed.
     allow_unload_crash : bool, optional
@@ -825,6 +831,11 @@ def run_c_host(
         at unload; with extension modules such as scipy imported inside the
         FMU that crashes intermittently (measured: SIGSEGV in
         ``Py_FinalizeEx``, about 1 run in 15).
+    bare : bool, optional
+        Start the host as a tool user would: with `env` (default
+        :data:`BARE_ENVIRONMENT`, only ``PATH=/usr/bin:/bin``) as it is, no
+        libpython preloaded, no ``PYTHONHOME``.  Only a self-contained FMU
+        (see :mod:`shockfmu.fmu.build`) runs so.
 
     Returns
     -------
@@ -851,7 +862,10 @@ def run_c_host(
     if not sys.platform.startswith("linux"):
         raise HostError(f"the C host runs linux64 binaries only, not on {sys.platform}", host="c_host")
     exe = Path(executable) if executable is not None else compile_c_host(_default_build_dir())
-    run_env = merged_environment(env)
+    if bare:
+        run_env = dict(BARE_ENVIRONMENT if env is None else env)
+    else:
+        run_env = merged_environment(env)
 
     with tempfile.TemporaryDirectory(prefix="shockfmu-c-host-") as tmp:
         tmp = Path(tmp)

@@ -1,4 +1,4 @@
-"""The ``shockfmu`` command: build, bench, cosim, reproduce, identify, doctor."""
+"""The ``shockfmu`` command: build, bench, cosim, pack, reproduce, identify, doctor."""
 
 import argparse
 import os
@@ -45,6 +45,47 @@ def _cmd_build(args):
                   "pythonfmu quarter car")
         else:
             report(MODEL_IDENTIFIER, path, built)
+    if not args.names:
+        _pack_shipped_systems(default_fmu_dir(), args.force)
+    return 0
+
+
+def _pack_shipped_systems(fmu_dir, force):
+    """Pack the checkout's ``ssp/*.ssd`` into ``<fmu_dir>/systems/*.ssp`` (stale ones only)."""
+    from shockfmu.ssp.pack import pack_system
+    from shockfmu.ssp.scenarios import default_dest
+    from shockfmu.ssp.ssd import read_ssd
+
+    ssp_dir = default_dest()
+    if not ssp_dir.is_dir():
+        return  # an installed package ships no system files
+    dest = Path(fmu_dir) / "systems"
+    for ssd in sorted(ssp_dir.glob("*.ssd")):
+        out = dest / f"{ssd.stem}.ssp"
+        system = read_ssd(ssd)
+        inputs = [ssd, *(Path(c.source) for c in system.components),
+                  *(Path(s) for c in system.components for s in c.parameter_sources)]
+        stale = force or not out.is_file() or any(
+            p.stat().st_mtime >= out.stat().st_mtime for p in inputs)
+        if stale:
+            pack_system(ssd, out)
+        print(f"{'packed' if stale else 'up to date'}: {ssd.name} -> {out}")
+
+
+def _cmd_pack(args):
+    from shockfmu.cosim.cli import _ensure_fmus
+    from shockfmu.ssp.pack import pack_system
+    from shockfmu.ssp.ssd import read_ssd
+
+    system = args.system
+    if Path(system).suffix.lower() != ".ssd":
+        raise ShockFMUError(f"shockfmu pack {system}: expected a system description (.ssd)")
+    try:
+        _ensure_fmus(read_ssd(system))  # registry FMUs it names in fmus/: built if stale
+    except ShockFMUError:
+        pass  # pack_system reports every problem of the file
+    out = pack_system(system, args.output)
+    print(f"packed: {system} -> {out}")
     return 0
 
 
@@ -93,7 +134,8 @@ def build_parser():
     ap = argparse.ArgumentParser(prog="shockfmu", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
-    b = sub.add_parser("build", help="build the stale FMUs into fmus/")
+    b = sub.add_parser("build", help="build the stale FMUs into fmus/ and pack the shipped "
+                                     "systems into fmus/systems/*.ssp")
     b.add_argument("--force", action="store_true", help="rebuild even when up to date")
     b.add_argument("names", nargs="*", help="FMU names (default: all)")
     b.set_defaults(func=_cmd_build)
@@ -114,6 +156,13 @@ def build_parser():
     be.add_argument("--core", action="store_true",
                     help="call the physics core directly instead of the FMU")
     be.set_defaults(func=_cmd_bench)
+
+    pk = sub.add_parser("pack", help="pack a system description, its FMUs and parameter sets "
+                                     "into a standard .ssp archive")
+    pk.add_argument("system", metavar="SYSTEM.ssd")
+    pk.add_argument("-o", "--output", metavar="SYSTEM.ssp",
+                    help="the archive (default: SYSTEM.ssp beside SYSTEM.ssd)")
+    pk.set_defaults(func=_cmd_pack)
 
     r = sub.add_parser("reproduce", help="the thesis's numbers side by side with shockfmu's "
                                          "(writes docs/validation.md)")

@@ -124,7 +124,9 @@ def system_element(system, ssd_dir, units=True):
             el.add(E("ssd:ParameterBindings", {}, [
                 E("ssd:ParameterBinding", {"source": _relative(source, ssd_dir)})]))
         elif inline:
-            pset = parameter_set_element(comp.name, inline, declare_ns=False)
+            # One name for every set of the system: an importer that applies one named
+            # set (ecos: --parameterSet NAME) then applies all of them.
+            pset = parameter_set_element(system.name, inline, declare_ns=False)
             el.add(E("ssd:ParameterBindings", {}, [
                 E("ssd:ParameterBinding", {}, [E("ssd:ParameterValues", {}, [pset])])]))
     if system.connections:

@@ -150,3 +150,45 @@ def test_fmpy_command_line_as_the_readme_shows(fmus, tmp_path):
         '"time","F","P_load","V_gen","I_gen","omega_gen","E_harvested","E_mech","E_loss"',
         "0.0,500.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0",  # 5000 N s/m x 0.1 m/s
         "0.001,500.0,0.0,0.0,0.0,0.0,0.0,0.05,0.05"]  # 500 N x 0.1 mm
+
+
+THREADS_HOST = build.Path(__file__).with_name("threads_host.c")
+
+
+def test_instances_stepped_from_different_threads_give_the_sequential_outputs(fmus, tmp_path):
+    # Two instances stepped at the same time by two threads, a third by a new thread per
+    # step (each thread gets its own Python thread state, released when the thread ends):
+    # every force equals fmpy's single-threaded run of the same inputs.
+    from fmpy import read_model_description
+
+    cc = hosts.find_c_compiler()
+    exe = tmp_path / "threads_host"
+    subprocess.run([*cc, "-std=c99", "-O2", "-Wall", "-o", str(exe), str(THREADS_HOST),
+                    "-ldl", "-lpthread"], check=True)
+    fmu = fmus["rack_pinion"]  # backlash and coil current: state carried between steps
+    fmu_dir = tmp_path / "fmu"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(fmu_dir)
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    n = 300
+    runs = []
+    for i, (X, f) in enumerate([(0.05, 0.25), (0.02, 2.0), (0.01, 5.0)]):
+        w = 2 * math.pi * f
+        runs.append({"x": [X * math.sin(w * k * STEP) for k in range(n)],
+                     "v": [X * w * math.cos(w * k * STEP) for k in range(n)]})
+    inputs = tmp_path / "in.txt"
+    inputs.write_text("".join(" ".join(f"{r['x'][k]!r} {r['v'][k]!r}" for r in runs) + "\n"
+                              for k in range(n)))
+    outputs = tmp_path / "out.txt"
+    proc = subprocess.run([str(exe), str(fmu_dir), md.coSimulation.modelIdentifier, md.guid,
+                           repr(STEP), str(vr["x"]), str(vr["v"]), str(vr["F"]), str(inputs),
+                           str(outputs)], env=hosts.BARE_ENVIRONMENT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    got = [list(map(float, line.split())) for line in outputs.read_text().splitlines()]
+    assert len(got) == n
+    for i, run in enumerate(runs):
+        ref = hosts.run_fmpy(fmu, run, ["F"], STEP)["F"]
+        assert [row[i] for row in got] == pytest.approx(ref, rel=1e-12, abs=1e-9)
+        assert max(map(abs, ref)) > 1.0

@@ -37,6 +37,10 @@ from shockfmu.ssp.ssd import fmu_info, read_ssd
 ROOT = Path(__file__).resolve().parents[2]
 SSD_FILES = sorted((ROOT / "ssp").glob("*.ssd"))
 SAME_ALGORITHM = ("shockfmu jacobi", "libcosim", "ecos")
+#: Seconds of every run of the matrix (the road's first bumps), at the declared step.
+STOP_TIME = 0.5
+IMPORTERS = ("shockfmu gs", "shockfmu jacobi", "libcosim", "ecos")
+FIGURES = (("P", "W"), ("v_rms", "m/s"), ("a_w", "m/s^2"))
 #: Signals of a component that the figures need.
 _NEEDED = ("P_load", "E_harvested", "F", "v", "x", *BODY_ACCELERATIONS)
 
@@ -177,28 +181,44 @@ def matrix(ssd_files=SSD_FILES, with_ecos=True, stop_time=None):
 
 
 def relative_spread(values):
-    """``(max - min) / |mean|`` of the values that are not None."""
+    """``(max - min) / |mean|`` of the values that are not None (0 when all are equal).
+
+    A passive absorber harvests exactly 0 W in every importer: spread 0, not 0/0.
+    """
     v = [x for x in values if x is not None]
-    if len(v) < 2:
+    if len(v) < 2 or max(v) == min(v):
         return 0.0
-    return (max(v) - min(v)) / abs(float(np.mean(v)))
+    mean = abs(float(np.mean(v)))
+    return (max(v) - min(v)) / mean if mean > 0 else float("inf")
 
 
 def table(m):
-    """The matrix as a Markdown table."""
-    importers = [k for k in ("shockfmu gs", "shockfmu jacobi", "libcosim", "ecos")
-                 if any(k in row for row in m.values())]
-    lines = ["| system | figure | " + " | ".join(importers) + " |",
-             "|---|---|" + "---:|" * len(importers)]
+    """The matrix as a Markdown table (4 significant digits)."""
+    lines = ["| system | figure | " + " | ".join(IMPORTERS) + " |",
+             "|---|---|" + "---:|" * len(IMPORTERS)]
     for stem, row in m.items():
-        for fig, unit, fmt in (("P", "W", "{:.4g}"), ("v_rms", "m/s", "{:.4g}"),
-                               ("a_w", "m/s^2", "{:.4g}")):
+        for fig, unit in FIGURES:
             if row["shockfmu gs"][fig] is None:
                 continue
-            cells = [fmt.format(row[k][fig]) if k in row else "n/a" for k in importers]
+            cells = [f"{row[k][fig]:.4g}" if k in row else "n/a" for k in IMPORTERS]
             lines.append(f"| {stem} | {fig} [{unit}] | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
+def parse_table(text):
+    """``{(system, figure): {importer: value}}`` of a :func:`table` inside ``text``."""
+    out = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 2 + len(IMPORTERS) or cells[0] in ("system", "---"):
+            continue
+        fig = cells[1].split(" ")[0]
+        if fig not in dict(FIGURES):
+            continue
+        out[(cells[0], fig)] = {k: float(v) for k, v in zip(IMPORTERS, cells[2:])
+                                if v != "n/a"}
+    return out
+
+
 if __name__ == "__main__":
-    print(table(matrix(stop_time=float(sys.argv[1]) if len(sys.argv) > 1 else None)))
+    print(table(matrix(stop_time=STOP_TIME)))

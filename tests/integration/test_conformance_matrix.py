@@ -10,7 +10,7 @@ acceleration agree
   its CSV's 6 decimals;
 * within 2 % between Gauss-Seidel and Jacobi: the declared step is converged enough
   for the scheme not to matter (the 1 ms step shipped before gave 19 % less power in
-  Jacobi on the MMR car).
+  Jacobi on the MMR car; see ``VEHICLE_STEP`` in :mod:`shockfmu.ssp.scenarios`).
 
 ecos runs when its binary does (it needs libtbb12); otherwise its column is skipped with
 the reason. Comparisons are between importers only, never against fixed numbers.
@@ -25,10 +25,10 @@ from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.pack import pack_system
 from shockfmu.ssp.ssd import read_ssd
 
-T_RUN = 2.0  # [s]: the road's first bumps; every importer, every system
+T_RUN = conf.STOP_TIME
 SAME = 0.01
 ACROSS = 0.02
-FIGURES = ("P", "v_rms", "a_w")
+FIGURES = tuple(f for f, _ in conf.FIGURES)
 ECOS, ECOS_WHY = conf.ecos_command()
 
 
@@ -88,3 +88,21 @@ def test_ecos_runs_the_packed_archives(rows, ssd):
     if ECOS is None:
         pytest.skip(ECOS_WHY)
     assert "ecos" in rows(ssd)
+
+
+def test_readme_table_is_the_matrix(rows):
+    # The README shows the matrix (python tests/integration/conformance.py prints it);
+    # its 4-digit numbers must be what the importers give now.
+    text = (conf.ROOT / "README.md").read_text(encoding="utf-8")
+    shown = conf.parse_table(text)
+    assert {s for s, _ in shown} == {p.stem for p in conf.SSD_FILES}
+    by_stem = {p.stem: p for p in conf.SSD_FILES}
+    for (stem, fig), cells in shown.items():
+        row = rows(by_stem[stem])
+        for importer, value in cells.items():
+            if importer not in row:
+                continue  # ecos not runnable here
+            assert float(f"{row[importer][fig]:.4g}") == pytest.approx(value, rel=1e-9), (
+                f"README conformance table, {stem} {fig} {importer}: shows {value}, now "
+                f"{row[importer][fig]:.4g}; regenerate with python tests/integration/"
+                "conformance.py")

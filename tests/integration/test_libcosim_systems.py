@@ -21,7 +21,7 @@ the same step phase but then makes feed-through outputs consistent at
 inputs and reads those outputs again.  So the claim "libcosim = the master's
 Jacobi with zero-order hold" holds only for systems in which no connected
 output depends directly on a connected input (the bench files, where the
-two agree to 4e-15); measured over 1 s, the other files differ by 0.08
+two agree to 4e-15); measured over 1 s at the 1 ms step shipped before, the other files differ by 0.08
 (viscous) to 1.2 (full car) in the scaled difference defined below
 (:func:`test_master_reevaluates_feedthrough_where_libcosim_holds`).
 
@@ -66,7 +66,7 @@ from shockfmu.ssp.ssd import read_ssd
 
 SSP_DIR = Path(__file__).resolve().parents[2] / "ssp"
 SSD_FILES = sorted(SSP_DIR.glob("*.ssd"))
-T_END = 1.0  # [s]: the road's first bumps and the absorbers' full force range
+T_END = 0.25  # [s]: the road's first bumps (10000 steps at the rectifier systems' 25 us)
 RTOL = 1e-6
 #: Smallest disagreement, as a fraction of the peak, that counts as a different scheme.
 DIFFERENT = 1e-3
@@ -80,7 +80,7 @@ LIBCOSIM_SCRIPT = textwrap.dedent('''\
     from libcosimpy.CosimObserver import CosimObserver
     path, n, wanted = sys.argv[1], int(sys.argv[2]), json.loads(sys.argv[3])
     ex = CosimExecution.from_ssp_file(path)
-    series = CosimObserver.create_time_series()
+    series = CosimObserver.create_time_series(buffer_size=n + 10)
     assert ex.add_observer(series), "cannot add the observer"
     index = {s.name.decode(): s.index for s in ex.slave_infos()}
     refs = {}

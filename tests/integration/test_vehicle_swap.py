@@ -17,7 +17,7 @@ Tolerance: every connected signal and the absorber's ``E_harvested`` agree to
 peak (a signal crossing zero carries rounding of its own scale, see
 ``test_libcosim_systems.py``). The C source is compiled without fused
 multiply-add, so C and Python round alike except where an expression is
-written differently (zero terms skipped in Python); measured over 2 s the runs
+written differently (zero terms skipped in Python); measured over 2 s at the 1 ms step shipped before, the runs
 differ by 1e-14 (master) and 1e-13 (libcosim) in that scaled difference.
 """
 
@@ -42,7 +42,7 @@ SSD = Path(__file__).resolve().parents[2] / "ssp" / "quarter_car_mmr.ssd"
 VEHICLE = "vehicle"
 PYTHON_SOURCE = 'source="../fmus/quarter_car.fmu"'
 C_SOURCE = f'source="../fmus/{MODEL_IDENTIFIER}.fmu"'
-T_END = 2.0  # [s]
+T_END = 0.5  # [s]: 20000 steps of the file's 25 us
 RTOL = 1e-9
 
 

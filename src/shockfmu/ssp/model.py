@@ -57,6 +57,8 @@ class System:
     source_file: str | None = None
     # unit name -> shockfmu.ssp.units.UnitDef, from ssd:Units and the FMUs' UnitDefinitions
     units: dict = field(default_factory=dict)
+    # the description attribute of ssd:SystemStructureDescription (free text)
+    description: str = ""
 
     def component(self, name):
         """The component called ``name`` (KeyError if absent)."""

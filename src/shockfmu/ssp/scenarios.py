@@ -84,13 +84,23 @@ BENCH = {
 BENCH_SSV = {"bench_ch2": ("bench_ch2", "shockfmu.physics.rack_pinion:RackPinionAbsorber")}
 
 BENCH_STEP = 1e-3  # [s]
-#: Declared step of the vehicle systems [s]: converged for a fixed-step Jacobi host
-#: (libcosim, ecos: zero-order hold, no feed-through re-reads). Measured over 3 s, Jacobi
-#: harvested power at 0.1 ms is within 0.4 % of a step 5x finer for the MMR, rack-pinion and
-#: semi-active cars and 1.3 % for the ball screw; at 1 ms the MMR car harvested 19 % less
-#: in Jacobi than in Gauss-Seidel (the clutch's reflected inertia couples stiffly).
-VEHICLE_STEP = 1e-4
+#: Declared step of the vehicle systems by absorber [s]: converged for a fixed-step Jacobi
+#: host (libcosim, ecos: zero-order hold, no feed-through re-reads) as well as for
+#: Gauss-Seidel. Measured over 2 s on the quarter cars (harvested power, RMS absorber
+#: velocity, Wk-weighted acceleration, Jacobi against Gauss-Seidel): the rectifiers, whose
+#: flywheel side couples back through the clutch, differ by up to 4.3 % (MMR v_rms) at
+#: 0.1 ms and 2.3 % (ball screw power) at 50 us, by 0.7 % or less at 25 us; rack-pinion
+#: and viscous cars are within 0.4 % at 0.1 ms. At the 1 ms shipped before, the MMR car
+#: harvested 19 % less in Jacobi than in Gauss-Seidel.
+VEHICLE_STEP = {"rack_pinion": 1e-4, "viscous": 1e-4, "mmr": 2.5e-5, "ball_screw_mmr": 2.5e-5}
 VEHICLE_STOP = 10.0  # [s]
+#: What every shipped file says about the step and algorithm its numbers are for.
+DESCRIPTION = ("Fixed communication step {step:g} s (osp:FixedStepAlgorithm), zero-order hold. "
+               "Converged for Gauss-Seidel (shockfmu cosim's default) and for Jacobi without "
+               "feed-through re-reads (libcosim, ecos, shockfmu cosim --algorithm jacobi "
+               "--no-feedthrough): the README's conformance table was computed at this step "
+               "with these algorithms. Every parameter set is named after the system "
+               "(ecos: --parameterSet NAME).")
 
 
 class _Builder:
@@ -98,7 +108,8 @@ class _Builder:
 
     def __init__(self, name, fmu_dir, step, stop):
         self.fmu_dir = Path(fmu_dir)
-        self.system = System(name=name, step_size=step, stop_time=stop)
+        self.system = System(name=name, step_size=step, stop_time=stop,
+                             description=DESCRIPTION.format(step=step))
         self.kinds = {}
 
     def add(self, inst, fmu, parameters=None, sources=()):
@@ -151,7 +162,7 @@ def _bench(stem, dest, fmu_dir):
 
 
 def _quarter_car(stem, absorber, fmu_dir, semiactive=False):
-    b = _Builder(stem, fmu_dir, VEHICLE_STEP, VEHICLE_STOP)
+    b = _Builder(stem, fmu_dir, VEHICLE_STEP[absorber], VEHICLE_STOP)
     b.add("road", FMU["road"])
     b.add("vehicle", FMU["vehicle"])
     b.add("absorber", absorber, VEHICLE_PARAMETERS.get(absorber))
@@ -169,7 +180,7 @@ def _quarter_car(stem, absorber, fmu_dir, semiactive=False):
 
 
 def _full_car(stem, absorber, fmu_dir):
-    b = _Builder(stem, fmu_dir, VEHICLE_STEP, VEHICLE_STOP)
+    b = _Builder(stem, fmu_dir, VEHICLE_STEP[absorber], VEHICLE_STOP)
     b.add("car", FMU["full_car"])
     for c in CORNERS:
         # one random track per side; a rear wheel runs the front wheel's track later

@@ -202,7 +202,8 @@ class _Reader:
         sysnode = systems[0]
         name = root.attrib.get("name") or sysnode.attrib.get("name") or self.path.stem
         system = self.system = System(name=sysnode.attrib.get("name") or name,
-                                      source_file=str(self.path))
+                                      source_file=str(self.path),
+                                      description=root.attrib.get("description", ""))
         system.units.update(self.ssd_units)
         self._elements(sysnode)
         self._bindings(sysnode, None)

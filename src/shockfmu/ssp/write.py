@@ -102,6 +102,7 @@ def system_element(system, ssd_dir, units=True):
         "xmlns:ssd": NS_SSD, "xmlns:ssc": NS_SSC, "xmlns:ssv": NS_SSV, "xmlns:osp": NS_OSP,
         "version": "1.0", "name": system.name,
         "generationTool": f"shockfmu {shockfmu.__version__}",
+        **({"description": system.description} if system.description else {}),
     })
     sysel = root.add(E("ssd:System", {"name": system.name}))
     elements = sysel.add(E("ssd:Elements"))

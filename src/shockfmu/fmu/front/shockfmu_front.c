@@ -408,8 +408,13 @@ __attribute__((destructor)) static void front_unload(void)
         pthread_key_delete(g_tstate_key);
         g_key_made = 0;
     }
-    /* The export library is not closed either: the interpreter keeps
-     * objects (the slave classes, their modules) that it created. */
+    /* pythonfmu's library goes with the front, as it went when it was the FMU's
+     * binary: its static objects are destroyed now, while the interpreter is
+     * alive, not at process exit after a Python host has finalised it. */
+    if (g_inner != NULL) {
+        dlclose(g_inner);
+        g_inner = NULL;
+    }
 }
 
 /* ---- the FMI functions ----------------------------------------------------- */

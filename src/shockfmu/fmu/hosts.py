@@ -20,8 +20,11 @@ Notes
 -----
 pythonfmu's shared library does not link libpython: it uses the interpreter
 of the process that loads it.  In a Python host (fmpy, libcosimpy) that is the
-running interpreter; a non-Python host must preload libpython and point the
-embedded interpreter at its home and site-packages, which is what
+running interpreter.  shockfmu's FMUs built with a C compiler carry a C front
+(:mod:`shockfmu.fmu.build`) that loads the recorded libpython itself, so the
+C host runs them with :data:`BARE_ENVIRONMENT` (``run_c_host(..., bare=True)``);
+pythonfmu's own binary needs a non-Python host to preload libpython and point
+the embedded interpreter at its home and site-packages, which is what
 :func:`host_environment` computes.
 
 Because every pythonfmu FMU of a process shares that one interpreter, two FMUs

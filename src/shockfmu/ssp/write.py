@@ -102,6 +102,7 @@ def system_element(system, ssd_dir, units=True):
         "xmlns:ssd": NS_SSD, "xmlns:ssc": NS_SSC, "xmlns:ssv": NS_SSV, "xmlns:osp": NS_OSP,
         "version": "1.0", "name": system.name,
         "generationTool": f"shockfmu {shockfmu.__version__}",
+        **({"description": system.description} if system.description else {}),
     })
     sysel = root.add(E("ssd:System", {"name": system.name}))
     elements = sysel.add(E("ssd:Elements"))
@@ -124,7 +125,9 @@ def system_element(system, ssd_dir, units=True):
             el.add(E("ssd:ParameterBindings", {}, [
                 E("ssd:ParameterBinding", {"source": _relative(source, ssd_dir)})]))
         elif inline:
-            pset = parameter_set_element(comp.name, inline, declare_ns=False)
+            # One name for every set of the system: an importer that applies one named
+            # set (ecos: --parameterSet NAME) then applies all of them.
+            pset = parameter_set_element(system.name, inline, declare_ns=False)
             el.add(E("ssd:ParameterBindings", {}, [
                 E("ssd:ParameterBinding", {}, [E("ssd:ParameterValues", {}, [pset])])]))
     if system.connections:

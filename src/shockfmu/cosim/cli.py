@@ -5,24 +5,47 @@
     shockfmu cosim [SYSTEM.ssd|.ssp] [--stop-time T] [--step H]
                    [--algorithm gauss-seidel|jacobi|adaptive] [--extrapolation 0|1|2]
                    [--coupling explicit|implicit] [--no-feedthrough] [--tol TOL]
-                   [--param unit.var=value ...] [--out DIR]
+                   [--param unit.var=value ...] [--out DIR] [--csv-every N]
+                   [--settle S] [--no-plots] [--timings]
 
 Without a system file it runs the built-in default
 (:func:`shockfmu.cosim.defaults.default_system`: quarter car + MMR absorber
 on an ISO 8608 class C road at 30 mph, 60 s) and prints the summary.  With
 ``--out`` it also writes ``results.csv`` (units in the header),
 ``summary.txt`` and ``cosim_signals.png``.
+
+The results stream: the communication points go to the CSV file and into
+the summary figures in chunks while the run goes on, so memory does not grow
+with the length of the run.  Every file is written to a temporary name in
+the output folder and renamed when complete, and a lock on the folder makes
+a second run on the same ``--out`` stop with a message instead of mixing its
+files with the first one's.  The folder is checked (a folder, writable, not
+in use) before the run starts.
+
+Ctrl-C (SIGINT) or SIGTERM stops the run at the end of its current step; the
+files are written with what was done, the summary says they are partial, the
+FMUs are freed and the temporary folders removed; the exit status is 130
+(SIGINT) or 143 (SIGTERM).  A second signal ends the process at once.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import signal
 import sys
+import time
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["MAX_STEPS", "OutputLock", "build_parser", "main"]
+
+#: Most communication steps a run may have; beyond it the run is refused.
+MAX_STEPS = 10**9
+
+_LOCK_NAME = ".shockfmu-cosim.lock"
 
 
 def _param(item):
@@ -36,15 +59,45 @@ def _param(item):
         return name.strip(), value  # a String parameter (e.g. a profile file)
 
 
+def _positive_float(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not a number") from None
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    return x
+
+
+def _non_negative_float(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not a number") from None
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number >= 0")
+    return x
+
+
+def _positive_int(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be an integer >= 1")
+    return n
+
+
 def build_parser(prog="shockfmu cosim"):
     """The argument parser of ``shockfmu cosim``."""
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     ap.add_argument("system", nargs="?", help="SSD or SSP file (default: built-in quarter car)")
-    ap.add_argument("--stop-time", type=float, help="end time [s] (default: the system's, "
-                                                    "60 s for the built-in one)")
-    ap.add_argument("--step", type=float, help="communication step [s] (initial step for "
-                                               "adaptive; default: the system's, else 1 ms; "
-                                               "2 ms for the built-in one)")
+    ap.add_argument("--stop-time", type=_positive_float,
+                    help="end time [s] (default: the system's, 60 s for the built-in one)")
+    ap.add_argument("--step", type=_positive_float,
+                    help="communication step [s] (initial step for adaptive; default: the "
+                         "system's, else 1 ms; 2 ms for the built-in one)")
     ap.add_argument("--algorithm", default="gauss-seidel",
                     choices=["gauss-seidel", "jacobi", "adaptive"])
     ap.add_argument("--extrapolation", type=int, default=0, choices=[0, 1, 2],
@@ -55,7 +108,8 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--no-feedthrough", action="store_true",
                     help="read each output only right after its unit's step (libcosim's "
                          "fixed-step algorithm; with --algorithm jacobi the results match it)")
-    ap.add_argument("--tol", type=float, default=1e-3, help="relative tolerance (adaptive)")
+    ap.add_argument("--tol", type=_positive_float, default=1e-3,
+                    help="relative tolerance (adaptive)")
     ap.add_argument("--error-estimate", default="doubling", choices=["doubling", "energy", "both"],
                     help="what the adaptive step control measures")
     ap.add_argument("--vehicle", default="auto", choices=["auto", "c", "python"],
@@ -65,28 +119,141 @@ def build_parser(prog="shockfmu cosim"):
                     help="start value of a parameter or input (repeatable)")
     ap.add_argument("--out", type=Path, default=Path("out/cosim"),
                     help="directory for results.csv, summary.txt and plots (default out/cosim)")
-    ap.add_argument("--csv-every", type=int, default=1,
-                    help="write every n-th communication point to the CSV")
-    ap.add_argument("--settle", type=float, default=0.0,
+    ap.add_argument("--csv-every", type=_positive_int, default=1, metavar="N",
+                    help="write every N-th communication point to the CSV (and the last one)")
+    ap.add_argument("--settle", type=_non_negative_float, default=0.0,
                     help="seconds at the start left out of the RMS figures")
     ap.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--timings", action="store_true",
+                    help="print the wall time of each phase on stderr")
     return ap
 
 
-def _ensure_fmus(system):
-    """Build the registry FMUs a system file names in the default FMU folder (if stale)."""
+class OutputLock:
+    """Exclusive use of an output folder by one run (an advisory lock on a file in it).
+
+    The lock is released when the process ends, however it ends, so a run
+    killed with SIGKILL leaves nothing to clean up.
+
+    Parameters
+    ----------
+    folder : path-like
+
+    Raises
+    ------
+    ShockFMUError
+        When ``folder`` is a file, cannot be created or written, or another
+        run holds it.
+    """
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self._fd = None
+        f = self.folder
+        if f.exists() and not f.is_dir():
+            raise ShockFMUError(f"--out {f}: is a file, not a folder")
+        try:
+            f.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ShockFMUError(f"--out {f}: cannot create the folder ({exc.strerror})") from None
+        path = f / _LOCK_NAME
+        try:
+            self._fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ShockFMUError(f"--out {f}: the folder is not writable ({exc.strerror})") \
+                from None
+        if not self._lock():
+            try:
+                holder = os.pread(self._fd, 64, 0).decode("ascii", "replace").strip()
+            except OSError:
+                holder = ""
+            os.close(self._fd)
+            self._fd = None
+            who = f" (pid {holder})" if holder.isdigit() else ""
+            raise ShockFMUError(
+                f"--out {f}: another shockfmu cosim run{who} is writing to this folder; "
+                "wait for it to finish or choose another --out")
+        os.ftruncate(self._fd, 0)
+        os.pwrite(self._fd, str(os.getpid()).encode("ascii"), 0)
+        probe = f / f".write-test-{os.getpid()}"
+        try:
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            self.release()
+            raise ShockFMUError(f"--out {f}: the folder is not writable ({exc.strerror})") \
+                from None
+
+    def _lock(self):
+        try:
+            import fcntl
+        except ImportError:  # Windows
+            import msvcrt
+
+            try:
+                msvcrt.locking(self._fd, msvcrt.LK_NBLCK, 1)
+            except OSError:
+                return False
+            return True
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return False
+        return True
+
+    def release(self):
+        """Give the folder free (the lock file stays; it is empty of meaning without a lock)."""
+        if self._fd is not None:
+            with _suppress_os_error():
+                os.ftruncate(self._fd, 0)
+            os.close(self._fd)  # closing the descriptor drops the lock
+            self._fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+class _suppress_os_error:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, typ, exc, tb):
+        return typ is not None and issubclass(typ, OSError)
+
+
+def _prebuild(path):
+    """Build the shipped FMUs an SSD names in the default FMU folder, before it is read.
+
+    A shipped system refers to ``../fmus/<name>.fmu``; when that FMU is not
+    built yet (or stale) it is built here, so that reading the file does not
+    stop at "FMU file not found".  Only names of this project's units in the
+    default FMU folder are built; any other source is left to the reader.
+    """
+    import re
+
+    from quarter_car.c_build import MODEL_IDENTIFIER, ensure_c_quarter_car
     from shockfmu.fmu import registry
     from shockfmu.fmu.build import default_fmu_dir, ensure_built
 
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return  # the reader reports it
     fmu_dir = Path(default_fmu_dir()).resolve()
-    names = []
-    for comp in system.components:
-        p = Path(comp.source)
-        if p.suffix == ".fmu" and p.parent.resolve() == fmu_dir and p.stem in registry.UNITS:
-            names.append(p.stem)
+    names = set()
+    for uri in re.findall(r"""\bsource\s*=\s*["']([^"']+\.fmu)["']""", text):
+        p = (Path(path).parent / uri).resolve()
+        if p.parent == fmu_dir and (p.stem in registry.UNITS or p.stem == MODEL_IDENTIFIER):
+            names.add(p.stem)
+    if MODEL_IDENTIFIER in names:
+        names.discard(MODEL_IDENTIFIER)
+        ensure_c_quarter_car(fmu_dir)
     if names:
-        ensure_built(sorted(set(names)))
+        ensure_built(sorted(names))
 
 
 def _load(args, workdir):
@@ -103,10 +270,47 @@ def _load(args, workdir):
         else:
             from shockfmu.ssp.ssd import read_ssd  # the SSP reader is only needed for files
 
+            _prebuild(path)
             system = read_ssd(path)
-            _ensure_fmus(system)
     apply_parameters(system, dict(args.param))
     return system
+
+
+class _Interrupts:
+    """SIGINT/SIGTERM: the first asks the run to stop after its step, a second ends at once."""
+
+    def __init__(self):
+        self.signum = None
+        self.master = None
+        self._old = {}
+
+    def install(self):
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return self  # signal handlers can only be set in the main thread
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def restore(self):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old.clear()
+
+    def _handle(self, signum, frame):
+        if self.signum is not None:
+            os.write(2, b"\nshockfmu cosim: interrupted again: ending now\n")
+            os._exit(128 + signum)
+        self.signum = signum
+        os.write(2, b"\nshockfmu cosim: interrupted: stopping after the current step and "
+                    b"writing what was done (interrupt again to end at once)\n")
+        if self.master is not None:
+            self.master.request_stop()
+
+    @property
+    def status(self):
+        return 128 + self.signum
 
 
 def main(argv=None):
@@ -116,45 +320,117 @@ def main(argv=None):
     -------
     int
         0 on success, 1 when the run fails (the error is printed on stderr),
-        2 for invalid arguments.
+        2 for invalid arguments, 130 / 143 when SIGINT / SIGTERM stopped it.
     """
     import tempfile
 
+    interrupts = _Interrupts().install()
     try:
-        args = build_parser().parse_args(argv)
-    except SystemExit as exc:  # argparse reports and exits; give the status back
-        return int(exc.code or 0)
-    try:
-        with tempfile.TemporaryDirectory(prefix="shockfmu-cosim-") as workdir:
-            return _run(args, workdir)
-    except ShockFMUError as exc:
-        print(f"shockfmu cosim: {exc}", file=sys.stderr)
-        return 1
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # argparse reports and exits; give the status back
+            return int(exc.code or 0)
+        try:
+            with tempfile.TemporaryDirectory(prefix="shockfmu-cosim-") as workdir:
+                status = _run(args, workdir, interrupts)
+        except ShockFMUError as exc:
+            print(f"shockfmu cosim: {exc}", file=sys.stderr)
+            status = 1
+        if interrupts.signum is not None:
+            return interrupts.status
+        return status
+    finally:
+        interrupts.restore()
 
 
-def _run(args, workdir):
+def _atomic_write_text(path, text):
+    from shockfmu.cosim.results import _temp_path
+
+    tmp = _temp_path(path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _check_run(args, system, master):
+    """Refuse, before the run, what cannot be run: a settle longer than the run, too many steps."""
+    t0 = float(system.start_time or 0.0)
+    t_end = args.stop_time if args.stop_time is not None else system.stop_time
+    if t_end is None or not t_end > t0:
+        return  # the master reports it
+    duration = t_end - t0
+    if args.settle >= duration:
+        raise ShockFMUError(f"--settle {args.settle:g} s: not shorter than the run "
+                            f"({duration:g} s); nothing would be left for the RMS figures")
+    steps = duration / master.step
+    if steps > MAX_STEPS:
+        raise ShockFMUError(
+            f"--step {master.step:g} s: {steps:.3g} communication steps for {duration:g} s; "
+            f"more than {MAX_STEPS:.0e} are refused (use a larger --step or a shorter "
+            "--stop-time)")
+
+
+def _run(args, workdir, interrupts):
     """Load, run, report; ``workdir`` holds an unpacked ``.ssp`` during the run."""
-    from shockfmu.cosim.master import Master
-    from shockfmu.cosim.results import plot_result, write_csv
+    clock = [time.perf_counter()]
+    timings = {}
 
-    system = _load(args, workdir)
-    master = Master(system, algorithm=args.algorithm, step=args.step,
-                    extrapolation=args.extrapolation, tol=args.tol,
-                    error_estimate=args.error_estimate, coupling=args.coupling,
-                    feedthrough=not args.no_feedthrough)
-    result = master.run(args.stop_time, progress=not args.no_progress)
-    text = result.summary(settle=args.settle).format()
-    lines = [text]
-    if args.out is not None:
-        # Files first: a reader of stdout that goes away cannot cost them.
-        out = Path(args.out)
-        csv = write_csv(result, out / "results.csv", every=args.csv_every)
-        (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
-        lines += [f"  results: {csv}", f"  summary: {out / 'summary.txt'}"]
-        if not args.no_plots:
-            lines += [f"  plot ({kind}): {path}"
-                      for kind, path in plot_result(result, out).items()]
+    def phase(name):
+        now = time.perf_counter()
+        timings[name] = timings.get(name, 0.0) + now - clock[0]
+        clock[0] = now
+
+    from shockfmu.cosim.master import Master
+    from shockfmu.cosim.results import Recorder, plot_result
+
+    phase("imports")
+    out = Path(args.out) if args.out is not None else None
+    lock = OutputLock(out) if out is not None else None
+    try:
+        system = _load(args, workdir)
+        master = Master(system, algorithm=args.algorithm, step=args.step,
+                        extrapolation=args.extrapolation, tol=args.tol,
+                        error_estimate=args.error_estimate, coupling=args.coupling,
+                        feedthrough=not args.no_feedthrough)
+        _check_run(args, system, master)
+        phase("load")
+        if interrupts.signum is not None:
+            raise ShockFMUError("interrupted before the run started; nothing was written")
+        interrupts.master = master
+        rec = Recorder(keep=False, csv=out / "results.csv" if out is not None else None,
+                       csv_every=args.csv_every, settle=args.settle,
+                       envelope=0 if args.no_plots or out is None else 2000)
+        try:
+            result = master.run(args.stop_time, progress=not args.no_progress, recorder=rec)
+        except BaseException:
+            rec.discard()
+            raise
+        finally:
+            interrupts.master = None
+        phase("run")
+        text = result.summary().format()
+        phase("summary")
+        lines = [text]
+        if out is not None:
+            # Files first: a reader of stdout that goes away cannot cost them.
+            csv = rec.close()
+            phase("csv")
+            _atomic_write_text(out / "summary.txt", text + "\n")
+            lines += [f"  results: {csv}", f"  summary: {out / 'summary.txt'}"]
+            if not args.no_plots:
+                lines += [f"  plot ({kind}): {path}"
+                          for kind, path in plot_result(result, out).items()]
+            phase("plots")
+    finally:
+        if lock is not None:
+            lock.release()
     print("\n".join(lines))
+    if args.timings:
+        timings["master (its own wall time)"] = result.wall_time
+        print("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in timings.items()),
+              file=sys.stderr)
     return 0
 
 

@@ -298,6 +298,16 @@ class Master:
         self.feedthrough = bool(feedthrough)
         self.graph = None
         self.instances = {}
+        self._stop = [False]  # set by request_stop (a list: the loops read it cheaply)
+
+    def request_stop(self):
+        """Ask the current (or next) :meth:`run` to stop at the end of its current step.
+
+        Safe to call from a signal handler: it only sets a flag, which the run
+        reads before each step.  The run then returns a :class:`Result` of the
+        steps done, marked partial; the flag is cleared when :meth:`run` returns.
+        """
+        self._stop[0] = True
 
     # ================================================================ setup
     def _compile(self, pool, graph):
@@ -962,7 +972,7 @@ class Master:
         saved["units"] = []
 
     # ================================================================= runs
-    def run(self, stop_time=None, progress=True):
+    def run(self, stop_time=None, progress=True, recorder=None):
         """Run the system from the start time to ``stop_time``.
 
         Parameters
@@ -972,6 +982,11 @@ class Master:
         progress : bool
             Show a progress bar on stderr when the run takes more than a few
             seconds.
+        recorder : shockfmu.cosim.results.Recorder, optional
+            Receives the communication points in chunks while the run goes on
+            (to stream them to a file and summarise them without keeping
+            them); default: a recorder that keeps them all, so the result has
+            the arrays.
 
         Returns
         -------
@@ -988,7 +1003,7 @@ class Master:
         ParameterError
             For an inadmissible stop time.
         """
-        from shockfmu.cosim.results import ProgressBar, Result
+        from shockfmu.cosim.results import ProgressBar, Recorder, Result, _uniform_step
 
         system = self.system
         t0 = float(self.start_time if self.start_time is not None else system.start_time or 0.0)
@@ -1032,6 +1047,9 @@ class Master:
         self._can_roll_back = all(i.can_get_set_state for i in graph.interfaces.values())
         pool = FMUPool()
         self.instances = pool.instances
+        rec = recorder if recorder is not None else Recorder(keep=True, envelope=0)
+        self._rec = rec
+        self._partial = None
         wall0 = _time.perf_counter()
         bar = ProgressBar(t0, t_end, enabled=progress)
         try:
@@ -1045,10 +1063,21 @@ class Master:
             self._initialize(t0)
             if self.ledger is not None:
                 self.ledger.start(self._big)
+            inputs = [(f"{c.end_element}.{c.end_connector}",
+                       self._index[(c.start_element, c.start_connector)], c.factor, c.offset,
+                       graph.interfaces[c.end_element].unit_of(c.end_connector))
+                      for c in system.connections]
+            rec.begin(self._names, self._units_of, inputs, t0, float(t_end),
+                      _uniform_step(self.algorithm, self.step))
+            self._chunk_t = np.empty(rec.chunk_rows)
+            self._chunk = np.empty((rec.chunk_rows, len(self._names)))
+            self._chunk_n = 0
+            self._record(t0)
             if self.algorithm == "adaptive":
-                times, rows, steps, rejected = self._run_adaptive(t0, float(t_end), bar)
+                steps, rejected = self._run_adaptive(t0, float(t_end), bar)
             else:
-                times, rows, steps, rejected = self._run_fixed(t0, float(t_end), bar)
+                steps, rejected = self._run_fixed(t0, float(t_end), bar)
+            self._flush()
             wall = _time.perf_counter() - wall0
             messages = {n: [m for m in i.messages] for n, i in pool.instances.items()
                         if i.messages}
@@ -1057,13 +1086,7 @@ class Master:
                 messages["master"] = self._coupling_notes + (
                     [f"... {n_bad - len(self._coupling_notes)} more"]
                     if n_bad > len(self._coupling_notes) else [])
-            values = {name: rows[:, j] for j, name in enumerate(self._names)}
-            units = dict(zip(self._names, self._units_of))
-            for c in system.connections:  # the inputs, as the connections define them
-                name = f"{c.end_element}.{c.end_connector}"
-                values[name] = c.factor * values[f"{c.start_element}.{c.start_connector}"] \
-                    + c.offset
-                units[name] = graph.interfaces[c.end_element].unit_of(c.end_connector)
+            times, values = rec.arrays()
             parameters = {}
             for comp in system.components:
                 iface = graph.interfaces[comp.name]
@@ -1071,30 +1094,51 @@ class Master:
                        if info[2] == "parameter"}
                 par.update(comp.parameters)
                 parameters[comp.name] = par
-            ledger = self.ledger.report(values) if self.ledger is not None else None
+            ledger = self.ledger.report(rec.first_last()) if self.ledger is not None else None
         finally:
+            self._stop[0] = False
+            self._chunk = self._chunk_t = None
             bar.close()
             pool.close()
             self.shutdown_errors = pool.shutdown_errors
         return Result(
-            system=system.name, time=times, values=values, units=units,
+            system=system.name, time=times, values=values, units=dict(rec.units),
             algorithm=self.algorithm, step=self.step, extrapolation=self.extrapolation,
             tol=self.tol, accepted_steps=steps, rejected_steps=rejected,
             step_sizes=np.diff(times) if len(times) > 1 else np.zeros(0),
             ledger=ledger, order=list(graph.order),
             loops=[lp.describe() for lp in graph.loops], loop_stats=dict(self.loop_stats),
             wall_time=wall, messages=messages, parameters=parameters,
+            partial=self._partial, recording=rec,
         )
+
+    # ------------------------------------------------------------ recording
+    def _record(self, t):
+        """Append the communication point ``t`` (the output buffer) to the chunk."""
+        i = self._chunk_n
+        self._chunk[i] = self._big_np
+        self._chunk_t[i] = t
+        self._chunk_n = i + 1
+        if i + 1 == len(self._chunk_t):
+            self._flush()
+
+    def _flush(self):
+        """Hand the collected points to the recorder."""
+        n = self._chunk_n
+        if n:
+            self._rec.write(self._chunk_t[:n], self._chunk[:n])
+            self._chunk_n = 0
+
+    def _stopped(self, t):
+        """Note that the run stops at ``t`` on request (see :meth:`request_stop`)."""
+        self._partial = (f"interrupted at t = {t:.6g} s of {self._t_end:g} s; the figures "
+                         "cover the steps done before")
 
     def _run_fixed(self, t0, t_end, bar):
         h = self.step
         n = int(math.floor((t_end - t0) / h + 1e-9))
         last = t_end - (t0 + n * h)
         extra = 1 if last > 1e-9 * max(1.0, abs(t_end)) else 0
-        rows = np.empty((n + extra + 1, len(self._names)))
-        times = np.empty(n + extra + 1)
-        rows[0] = self._big_np
-        times[0] = t0
         self._noset = 1  # a fixed-step run never rolls back
         ledger = self.ledger
         fast = self.extrapolation == 0 and not self._loops
@@ -1109,24 +1153,42 @@ class Master:
             step = self._macro_step
         big_np = self._big_np
         check = 256
+        stop = self._stop
+        chunk, chunk_t = self._chunk, self._chunk_t
+        size = len(chunk_t)
+        i = self._chunk_n
+        done = 0
         for k in range(n):
             t = t0 + k * h
+            if stop[0]:
+                self._stopped(t)
+                break
             step(t, h)
-            rows[k + 1] = big_np
-            times[k + 1] = t + h
+            chunk[i] = big_np
+            chunk_t[i] = t + h
+            i += 1
+            if i == size:
+                self._chunk_n = i
+                self._flush()
+                i = 0
+            done = k + 1
             if ledger is not None:
                 ledger.step(h)
             if k % check == 0:
                 bar.update(t + h)
-        if extra:
-            (self._implicit_step if self.coupling == "implicit" else self._macro_step)(
-                t0 + n * h, last)
-            rows[n + 1] = big_np
-            times[n + 1] = t_end
-            if ledger is not None:
-                ledger.step(last)
-        bar.update(t_end)
-        return times, rows, n + extra, 0
+        self._chunk_n = i
+        if extra and done == n:
+            if stop[0]:
+                self._stopped(t0 + n * h)
+            else:
+                (self._implicit_step if self.coupling == "implicit" else self._macro_step)(
+                    t0 + n * h, last)
+                self._record(t_end)
+                done += 1
+                if ledger is not None:
+                    ledger.step(last)
+        bar.update(t0 + done * h if done <= n else t_end)
+        return done, 0
 
     def _run_adaptive(self, t0, t_end, bar):
         self._noset = 0
@@ -1142,12 +1204,15 @@ class Master:
         coupled = self._coupled
         scale = np.zeros(len(coupled))
         big = self._big
-        times, rows = [t0], [self._big_np.copy()]
+        stop = self._stop
         t, h = t0, self.step
         err_prev = 1.0
         accepted = rejected = 0
         eps = 1e-12 * max(1.0, abs(t_end))
         while t < t_end - eps:
+            if stop[0]:
+                self._stopped(t)
+                break
             H = min(h, self.max_step, t_end - t)
             if t_end - (t + H) < self.min_step:
                 H = t_end - t
@@ -1195,10 +1260,12 @@ class Master:
                 self._free_saved(saved)
                 t = t + H
                 if mid is not None:
-                    times.append(t - 0.5 * H)
-                    rows.append(mid)
-                times.append(t)
-                rows.append(self._big_np.copy())
+                    self._chunk[self._chunk_n] = mid  # the midpoint goes in before t
+                    self._chunk_t[self._chunk_n] = t - 0.5 * H
+                    self._chunk_n += 1
+                    if self._chunk_n == len(self._chunk_t):
+                        self._flush()
+                self._record(t)
                 if len(coupled):
                     scale = np.maximum(scale, np.abs(yf))
                 accepted += 1
@@ -1220,4 +1287,4 @@ class Master:
                     f"h = {H:.3g} s: {why}")
             fac = 0.25 if failure is not None else max(0.2, self.safety * err ** (-k_exp))
             h = max(self.min_step, H * min(fac, 0.9))
-        return np.array(times), np.array(rows), accepted, rejected
+        return accepted, rejected

@@ -14,13 +14,27 @@ Summary metrics
   quarter car (parameters ``m_s``, ``m_u``), each corner's share for a full
   car (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``).
 
-Signals are resampled on a uniform grid when the run had variable steps
-(linear interpolation at the median step, at most 2 ms).
+The figures are computed on a uniform grid ``t_0 + k h``: the run's own
+communication points for a fixed step ``h`` (a shorter last step is left
+out of them), else linear interpolation at ``h = min(step, 2 ms)`` with the
+run's initial step.
+
+Streaming
+---------
+A :class:`Recorder` receives the communication points of a run in chunks
+while it goes on.  It can keep them (what :meth:`Master.run
+<shockfmu.cosim.master.Master.run>` does by default), write them to a CSV
+file (a temporary file in the target folder, renamed when the run is done,
+so that a reader never sees half a file), update the summary figures
+(:class:`SummaryAccumulator`: sums, extremes, the Wk filter's state) and a
+min/max envelope for the plots (:class:`Envelope`).  Without keeping, memory
+is bounded by the chunk size, not by the length of the run.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -29,13 +43,16 @@ from pathlib import Path
 import numpy as np
 
 from quarter_car.full_car import CORNERS, static_tire_loads
-from shockfmu.cosim.iso2631 import wk_rms
+from shockfmu.errors import ParameterError
+from shockfmu.cosim.iso2631 import WK, WkFilter
 
-__all__ = ["ProgressBar", "Result", "Summary", "plot_result", "summarize", "write_csv"]
+__all__ = ["CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result", "Summary",
+           "SummaryAccumulator", "plot_result", "summarize", "write_csv"]
 
 G_N = 9.80665  # standard gravity [m/s^2]
 
-_trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
+#: Sampling rate below which the Wk weighting is not applied [Hz] (see iso2631.wk_sos).
+_WK_MIN_FS = 2.0 * WK["f3"] / 0.45
 
 #: Names of body-acceleration outputs, most specific first.
 BODY_ACCELERATIONS = ("a_s", "a_heave", "a_body", "a_z")
@@ -76,6 +93,13 @@ class Result:
     parameters : dict
         Component -> {name: value}: start values of the parameters as given
         to the FMUs (the modelDescription's, overridden by the system's).
+    partial : str or None
+        Why the run ended before its stop time (``"interrupted at t = ..."``),
+        ``None`` for a complete run.
+    recording : Recorder or None
+        What received the communication points; when it did not keep them,
+        ``time`` and ``values`` are empty and the summary and plots come
+        from what it computed while the run went on.
     """
 
     system: str
@@ -96,6 +120,8 @@ class Result:
     wall_time: float = 0.0
     messages: dict = field(default_factory=dict)
     parameters: dict = field(default_factory=dict)
+    partial: str | None = None
+    recording: object = None
 
     def __getitem__(self, name):
         return self.values[name]
@@ -112,58 +138,18 @@ class Result:
         """Write the signals as CSV with units in the header; see :func:`write_csv`."""
         return write_csv(self, path, every)
 
-    def summary(self, **kwargs):
-        """The :class:`Summary` of the run; see :func:`summarize`."""
-        return summarize(self, **kwargs)
+    def summary(self, settle=None, static_load=None):
+        """The :class:`Summary` of the run; see :func:`summarize`.
+
+        For a run whose recorder did not keep the signals, the summary is the
+        one the recorder computed while the run went on (``settle`` must then
+        be the recorder's or ``None``).
+        """
+        return summarize(self, settle=settle, static_load=static_load)
 
 
 def _unit_label(unit):
     return unit if unit else "-"
-
-
-def write_csv(result, path, every=1):
-    """Write a :class:`Result` as CSV: ``time [s],<component>.<var> [unit],...``.
-
-    Parameters
-    ----------
-    result : Result
-    path : path-like
-        File to write (parent directories are created).
-    every : int
-        Write every ``every``-th communication point (1: all).
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    names = result.names
-    header = ",".join(["time [s]"] + [f"{n} [{_unit_label(result.units.get(n))}]" for n in names])
-    cols = [result.time] + [result.values[n] for n in names]
-    data = np.column_stack(cols)[:: max(1, int(every))]
-    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
-    return path
-
-
-def _uniform(result):
-    """``(t, values, fs)`` on a uniform grid (the run's own when it is uniform)."""
-    t = np.asarray(result.time, dtype=float)
-    if len(t) < 2:
-        return t, result.values, float("nan")
-    dt = np.diff(t)
-    h = float(np.median(dt))
-    if np.allclose(dt, h, rtol=1e-6, atol=1e-12):
-        return t, result.values, 1.0 / h
-    h = min(h, 2e-3)
-    n = int(math.floor((t[-1] - t[0]) / h + 1e-9)) + 1
-    tu = t[0] + h * np.arange(n)
-    return tu, {k: np.interp(tu, t, v) for k, v in result.values.items()}, 1.0 / h
-
-
-def _rms(x):
-    x = np.asarray(x, dtype=float)
-    return float(np.sqrt(np.mean(x * x))) if len(x) else float("nan")
 
 
 @dataclass
@@ -191,6 +177,8 @@ class Summary:
         Name of the system.
     wall_time : float or None
         Wall time of the run [s] (loading the FMUs included).
+    partial : str or None
+        Why the run ended early (its figures cover only what was done).
     """
 
     duration: float
@@ -203,16 +191,20 @@ class Summary:
     ledger: object = None
     system: str = ""
     wall_time: float | None = None
+    partial: str | None = None
 
     def as_dict(self):
         """Plain data."""
         return {"duration": self.duration, "absorbers": self.absorbers,
                 "P_avg_total": self.P_avg_total, "P_peak_total": self.P_peak_total,
-                "a_w": self.a_w, "tire_load": self.tire_load, "steps": self.steps}
+                "a_w": self.a_w, "tire_load": self.tire_load, "steps": self.steps,
+                "partial": self.partial}
 
     def format(self):
         """A readable text block."""
         lines = [f"co-simulation summary ({self.duration:g} s; {self.steps})"]
+        if self.partial:
+            lines.append(f"  PARTIAL RESULTS: {self.partial}")
         if self.system:
             speed = ""
             if self.wall_time:
@@ -258,73 +250,488 @@ def _static_tire_load(par, var):
     return None
 
 
-def summarize(result, settle=0.0, static_load=None):
-    """Compute the :class:`Summary` of a :class:`Result`.
+
+def _csv_header(names, units):
+    return ",".join(["time [s]"] + [f"{n} [{_unit_label(units.get(n))}]" for n in names])
+
+
+def _temp_path(path):
+    """A temporary file next to ``path`` (same folder, so renaming it is atomic)."""
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+class CsvWriter:
+    """Rows of a run to a CSV file, chunk by chunk, thinned to every ``every``-th.
+
+    The rows go to a temporary file in the target folder, which :meth:`close`
+    renames to ``path``: a reader sees the previous file or the complete new
+    one, never a mixture.  The last row written is always the last one
+    received, whatever ``every`` is.
+
+    Parameters
+    ----------
+    path : path-like
+        Final file (its folder is created).
+    names : list of str
+        Column names after ``time``.
+    units : dict
+        Name -> unit symbol.
+    every : int
+        Keep row ``0, every, 2 every, ...`` and the last one (``every >= 1``).
+    """
+
+    _FMT = "%.10g"
+
+    def __init__(self, path, names, units, every=1):
+        every = _positive_int(every, "every")
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.every = every
+        self._tmp = _temp_path(self.path)
+        self._file = open(self._tmp, "w", encoding="utf-8", newline="\n")  # noqa: SIM115
+        self._file.write(_csv_header(names, units) + "\n")
+        self._row = ",".join([self._FMT] * (len(names) + 1)) + "\n"
+        self._count = 0  # rows received
+        self._pending = None  # the last row received, if it was thinned out
+
+    def write(self, times, rows):
+        """Append the rows ``rows`` (shape ``(n, len(names))``) at ``times``."""
+        n = len(times)
+        if not n:
+            return
+        i0 = (-self._count) % self.every
+        block = np.column_stack([times[i0::self.every], rows[i0::self.every]])
+        if len(block):
+            self._file.write((self._row * len(block)) % tuple(block.ravel()))
+        last_kept = (self._count + n - 1) % self.every == 0
+        self._pending = None if last_kept else np.concatenate([[times[-1]], rows[-1]])
+        self._count += n
+
+    def close(self):
+        """Write the last row if it was thinned out, then rename the file into place."""
+        if self._file is None:
+            return self.path
+        if self._pending is not None:
+            self._file.write(self._row % tuple(self._pending))
+        self._file.close()
+        self._file = None
+        os.replace(self._tmp, self.path)
+        return self.path
+
+    def discard(self):
+        """Drop the temporary file (the previous ``path``, if any, stays)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        self._tmp.unlink(missing_ok=True)
+
+
+def _positive_int(value, what):
+    try:
+        ok = int(value) == value and int(value) >= 1
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ParameterError(f"{what} = {value!r}: must be an integer >= 1")
+    return int(value)
+
+
+def write_csv(result, path, every=1):
+    """Write a :class:`Result` as CSV: ``time [s],<component>.<var> [unit],...``.
 
     Parameters
     ----------
     result : Result
-    settle : float
-        Seconds at the start left out of the RMS figures (transients).
-    static_load : float or dict, optional
-        Static tire load [N] (or vehicle component -> load) when it cannot
-        be computed from the parameters ``m_s`` and ``m_u``.
+    path : path-like
+        File to write (parent directories are created); written to a
+        temporary file in the same folder and renamed.
+    every : int
+        Write every ``every``-th communication point (1: all); the last one
+        is always written.
 
     Returns
     -------
-    Summary
+    pathlib.Path
     """
-    t, vals, fs = _uniform(result)
-    T = float(t[-1] - t[0]) if len(t) else 0.0
-    n0 = int(np.searchsorted(t, t[0] + settle)) if len(t) else 0
-    comps = {}
-    for name in vals:
-        comp, _, var = name.partition(".")
-        comps.setdefault(comp, set()).add(var)
-    absorbers = {}
-    power_sum = np.zeros(len(t))
-    p_total = 0.0
-    for comp, vars_ in comps.items():
-        if "P_load" not in vars_ or "F" not in vars_:
-            continue
-        p = np.asarray(vals[f"{comp}.P_load"])
-        if "E_harvested" in vars_ and T > 0:
-            e = vals[f"{comp}.E_harvested"]
-            p_avg = float(e[-1] - e[0]) / T
-        else:
-            p_avg = float(_trapezoid(p, t) / T) if T > 0 else float("nan")
-        v = vals.get(f"{comp}.v")
-        x = vals.get(f"{comp}.x")
-        absorbers[comp] = {
-            "P_avg": p_avg,
-            "P_peak": float(np.max(p)) if len(p) else float("nan"),
-            "v_rms": _rms(v[n0:]) if v is not None else float("nan"),
-            "x_rms": _rms(x[n0:]) if x is not None else float("nan"),
-            "x_peak": float(np.max(np.abs(x))) if x is not None and len(x) else float("nan"),
-        }
-        power_sum = power_sum + p
-        p_total += p_avg
-    a_w = {}
-    tire = {}
-    for comp, vars_ in comps.items():
-        if comp in absorbers:
-            continue
-        for name in BODY_ACCELERATIONS:
-            if name in vars_ and math.isfinite(fs) and fs > 2.0 * 12.5 / 0.45:
-                a_w[f"{comp}.{name}"] = wk_rms(vals[f"{comp}.{name}"][n0:], fs)
-                break
-        for var in sorted(vars_):
-            if not var.startswith("F_tire_dyn"):
+    names = result.names
+    w = CsvWriter(path, names, result.units, every)
+    try:
+        rows = np.column_stack([result.values[n] for n in names]) if names else \
+            np.zeros((len(result.time), 0))
+        w.write(np.asarray(result.time, dtype=float), rows)
+    except BaseException:
+        w.discard()
+        raise
+    return w.close()
+
+
+def _uniform_step(algorithm, step):
+    """Step of the uniform grid the summary figures are computed on [s]."""
+    return float(step) if algorithm != "adaptive" else min(float(step), 2e-3)
+
+
+class SummaryAccumulator:
+    """The :class:`Summary` figures, updated chunk by chunk.
+
+    The chunks are brought to the uniform grid ``t_0 + k h`` first (a point
+    of the run within ``1e-6 h`` of a grid point is taken as it is, others
+    are linearly interpolated), then every figure is a running sum or
+    extreme, and the Wk weighting a filter that keeps its state from chunk
+    to chunk. Feeding a run in one chunk or in many gives the same figures
+    to rounding.
+
+    Parameters
+    ----------
+    names : list of str
+        ``"component.variable"`` of the columns.
+    t0 : float
+        Start time [s].
+    h : float
+        Step of the uniform grid [s].
+    settle : float
+        Seconds at the start left out of the RMS figures.
+    """
+
+    def __init__(self, names, t0, h, settle=0.0):
+        settle = float(settle)
+        if not (math.isfinite(settle) and settle >= 0.0):
+            raise ParameterError(f"settle = {settle!r} s: must be a finite number >= 0")
+        self.names = list(names)
+        self.t0, self.h, self.settle = float(t0), float(h), settle
+        self.fs = 1.0 / self.h
+        col = {n: j for j, n in enumerate(self.names)}
+        comps = {}
+        for name in self.names:
+            comp, _, var = name.partition(".")
+            comps.setdefault(comp, set()).add(var)
+        self._comps = comps
+        self.absorbers = {}  # comp -> column indices
+        for comp, vars_ in comps.items():
+            if "P_load" in vars_ and "F" in vars_:
+                self.absorbers[comp] = {k: col.get(f"{comp}.{k}")
+                                        for k in ("P_load", "E_harvested", "v", "x")}
+        self.body = {}  # name -> column of the body acceleration
+        self.tires = {}  # name -> column of a dynamic tire load
+        for comp, vars_ in comps.items():
+            if comp in self.absorbers:
                 continue
-            W = None
+            for var in BODY_ACCELERATIONS:
+                if var in vars_:
+                    self.body[f"{comp}.{var}"] = col[f"{comp}.{var}"]
+                    break
+            for var in sorted(vars_):
+                if var.startswith("F_tire_dyn"):
+                    self.tires[f"{comp}.{var}"] = col[f"{comp}.{var}"]
+        use_wk = math.isfinite(self.fs) and self.fs > _WK_MIN_FS
+        self._wk = {n: WkFilter(self.fs) for n in self.body} if use_wk else {}
+        rms_cols = [c for m in self.absorbers.values() for c in (m["v"], m["x"]) if c is not None]
+        self._rms_cols = sorted(set(rms_cols) | set(self.tires.values()))
+        self._sumsq = np.zeros(len(self._rms_cols))
+        self._n_settled = 0
+        self._wk_sumsq = dict.fromkeys(self._wk, 0.0)
+        p_cols = [m["P_load"] for m in self.absorbers.values()]
+        self._p_cols = p_cols
+        self._p_max = np.full(len(p_cols), -np.inf)
+        self._p_int = np.zeros(len(p_cols))
+        self._psum_max = -np.inf
+        x_cols = [m["x"] for m in self.absorbers.values() if m["x"] is not None]
+        self._x_cols = x_cols
+        self._x_max = np.zeros(len(x_cols))
+        self._k = 0  # next grid index
+        self._prev = None  # last point received (t, row)
+        self._prev_u = None  # last grid point (t, P_load values)
+        self.n = 0  # grid points so far
+        self.first = self.last = None  # (t, row) of the first and last grid point
+
+    # -- the uniform grid
+    def _grid(self, times, rows):
+        h, t0 = self.h, self.t0
+        tol = 1e-6 * h
+        if self._prev is not None:
+            times = np.concatenate([[self._prev[0]], times])
+            rows = np.vstack([self._prev[1], rows])
+        self._prev = (times[-1], rows[-1].copy())
+        k_hi = int(math.floor((times[-1] - t0) / h + 1e-6))
+        if k_hi < self._k:
+            return times[:0], rows[:0]
+        g = t0 + h * np.arange(self._k, k_hi + 1)
+        self._k = k_hi + 1
+        idx = np.minimum(np.searchsorted(times, g - tol), len(times) - 1)
+        exact = np.abs(times[idx] - g) <= tol
+        if exact.all():
+            return times[idx], rows[idx]
+        lo = np.maximum(idx - 1, 0)
+        dt = times[idx] - times[lo]
+        w = np.where(exact | (dt <= 0), 0.0, (g - times[lo]) / np.where(dt > 0, dt, 1.0))
+        ri = np.where(exact[:, None], rows[idx], rows[lo] + w[:, None] * (rows[idx] - rows[lo]))
+        return np.where(exact, times[idx], g), ri
+
+    def feed(self, times, rows):
+        """Take the next chunk: ``times`` (n,) and ``rows`` (n, len(names))."""
+        if not len(times):
+            return
+        t, y = self._grid(np.asarray(times, dtype=float), np.asarray(rows, dtype=float))
+        if not len(t):
+            return
+        if self.first is None:
+            self.first = (t[0], y[0].copy())
+        self.last = (t[-1], y[-1].copy())
+        self.n += len(t)
+        if self._p_cols:
+            p = y[:, self._p_cols]
+            self._p_max = np.maximum(self._p_max, p.max(axis=0))
+            self._psum_max = max(self._psum_max, float(p.sum(axis=1).max()))
+            tp, pp = t, p
+            if self._prev_u is not None:
+                tp = np.concatenate([[self._prev_u[0]], t])
+                pp = np.vstack([self._prev_u[1], p])
+            if len(tp) > 1:
+                self._p_int += (0.5 * (pp[1:] + pp[:-1]) * np.diff(tp)[:, None]).sum(axis=0)
+            self._prev_u = (t[-1], p[-1].copy())
+        if self._x_cols:
+            self._x_max = np.maximum(self._x_max, np.abs(y[:, self._x_cols]).max(axis=0))
+        n0 = int(np.searchsorted(t, self.t0 + self.settle))
+        if n0 >= len(t):
+            return
+        ys = y[n0:]
+        self._n_settled += len(ys)
+        if self._rms_cols:
+            sel = ys[:, self._rms_cols]
+            self._sumsq += (sel * sel).sum(axis=0)
+        for name, f in self._wk.items():
+            aw = f(ys[:, self.body[name]])
+            self._wk_sumsq[name] += float(np.dot(aw, aw))
+
+    def _rms(self, col):
+        if col is None or not self._n_settled:
+            return float("nan")
+        return float(math.sqrt(self._sumsq[self._rms_cols.index(col)] / self._n_settled))
+
+    def summary(self, steps="", ledger=None, system="", wall_time=None, parameters=None,
+                static_load=None, partial=None):
+        """The :class:`Summary` of what was fed (see :func:`summarize` for the arguments)."""
+        n = self.n
+        T = float(self.last[0] - self.first[0]) if n else 0.0
+        absorbers = {}
+        p_total = 0.0
+        for k, (comp, m) in enumerate(self.absorbers.items()):
+            if m["E_harvested"] is not None and T > 0:
+                j = m["E_harvested"]
+                p_avg = float(self.last[1][j] - self.first[1][j]) / T
+            else:
+                p_avg = float(self._p_int[k] / T) if T > 0 else float("nan")
+            x_peak = float("nan")
+            if m["x"] is not None and n:
+                x_peak = float(self._x_max[self._x_cols.index(m["x"])])
+            absorbers[comp] = {
+                "P_avg": p_avg,
+                "P_peak": float(self._p_max[k]) if n else float("nan"),
+                "v_rms": self._rms(m["v"]),
+                "x_rms": self._rms(m["x"]),
+                "x_peak": x_peak,
+            }
+            p_total += p_avg
+        a_w = {}
+        if n >= 2:
+            for name in self._wk:
+                a_w[name] = (math.sqrt(self._wk_sumsq[name] / self._n_settled)
+                             if self._n_settled else float("nan"))
+        tire = {}
+        parameters = parameters or {}
+        for name, col in self.tires.items():
+            comp, _, var = name.partition(".")
             if isinstance(static_load, dict):
                 W = static_load.get(comp)
             elif static_load is not None:
                 W = float(static_load)
             else:
-                W = _static_tire_load(result.parameters.get(comp, {}), var)
-            r = _rms(vals[f"{comp}.{var}"][n0:])
-            tire[f"{comp}.{var}"] = r / W if W else None
+                W = _static_tire_load(parameters.get(comp, {}), var)
+            r = self._rms(col)
+            tire[name] = r / W if W else None
+        return Summary(duration=T, absorbers=absorbers, P_avg_total=p_total,
+                       P_peak_total=self._psum_max if absorbers and n else 0.0,
+                       a_w=a_w, tire_load=tire, steps=steps, ledger=ledger,
+                       system=system, wall_time=wall_time, partial=partial)
+
+
+class Envelope:
+    """Minimum and maximum of every column in ``buckets`` equal time slices, for plots.
+
+    A line through each slice's minimum and maximum draws what the full
+    signal draws at the resolution of a plot, from a fixed amount of memory.
+
+    Parameters
+    ----------
+    ncols : int
+    t0, t1 : float
+        Time span [s] the slices cover.
+    buckets : int
+    """
+
+    def __init__(self, ncols, t0, t1, buckets=2000):
+        self.t0 = float(t0)
+        self.width = max(float(t1) - self.t0, 1e-300) / buckets
+        self.B = int(buckets)
+        self.lo = np.full((self.B, ncols), np.inf)
+        self.hi = np.full((self.B, ncols), -np.inf)
+        self.t = np.full(self.B, np.nan)
+
+    def feed(self, times, rows):
+        """Take the next chunk (times increasing)."""
+        if not len(times):
+            return
+        b = np.clip(((np.asarray(times) - self.t0) / self.width).astype(np.int64), 0, self.B - 1)
+        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+        ub = b[starts]
+        self.lo[ub] = np.minimum(self.lo[ub], np.minimum.reduceat(rows, starts, axis=0))
+        self.hi[ub] = np.maximum(self.hi[ub], np.maximum.reduceat(rows, starts, axis=0))
+        fresh = np.isnan(self.t[ub])
+        self.t[ub[fresh]] = np.asarray(times)[starts[fresh]]
+
+    def series(self):
+        """``(t, y)``: two points per filled slice, ``y`` of shape ``(2 m, ncols)``."""
+        used = ~np.isnan(self.t)
+        t = np.repeat(self.t[used], 2)
+        y = np.empty((len(t), self.lo.shape[1]))
+        y[0::2], y[1::2] = self.lo[used], self.hi[used]
+        return t, y
+
+
+class Recorder:
+    """Receives a run's communication points in chunks; keeps, writes and summarises them.
+
+    Parameters
+    ----------
+    keep : bool
+        Keep every point in memory (the :class:`Result` then has the arrays).
+    csv : path-like, optional
+        Write the points to this CSV file while the run goes on
+        (:class:`CsvWriter`; call :meth:`close` to put it in place).
+    csv_every : int
+        Thinning of the CSV (every ``csv_every``-th point and the last one).
+    settle : float
+        Seconds at the start left out of the RMS figures of the summary.
+    envelope : int
+        Time slices of the plot envelope (0: none).
+    chunk_rows : int
+        Points the master collects before it hands them over.
+
+    Notes
+    -----
+    The master calls :meth:`begin`, then :meth:`write` with each chunk of
+    output rows; the recorder adds the connected inputs (``factor * output
+    + offset``) as columns, so every consumer sees the same table.
+    """
+
+    def __init__(self, keep=True, csv=None, csv_every=1, settle=0.0, envelope=2000,
+                 chunk_rows=4096):
+        self.keep = bool(keep)
+        self.csv_path = Path(csv) if csv is not None else None
+        self.csv_every = _positive_int(csv_every, "csv_every")
+        settle = float(settle)
+        if not (math.isfinite(settle) and settle >= 0.0):
+            raise ParameterError(f"settle = {settle!r} s: must be a finite number >= 0")
+        self.settle = settle
+        self.envelope_buckets = int(envelope)
+        self.chunk_rows = _positive_int(chunk_rows, "chunk_rows")
+        self.csv = None
+        self.accumulator = None
+        self.envelope = None
+        self._times, self._rows = [], []
+        self.count = 0
+        self.first = self.last = None
+
+    def begin(self, names, units, inputs, t0, t_end, h):
+        """Start a run.
+
+        Parameters
+        ----------
+        names : list of str
+            The output columns of the rows the master will write.
+        units : list
+            Their units.
+        inputs : list of (str, int, float, float, str or None)
+            Connected inputs: name, column of the source output, factor,
+            offset, unit.
+        t0, t_end : float
+            Start and stop time [s].
+        h : float
+            Step of the uniform grid of the summary [s].
+        """
+        self.n_out = len(names)
+        extra = {}
+        for name, J, f, o, unit in inputs:
+            if name not in names:
+                extra[name] = (J, f, o, unit)
+        self.names = list(names) + list(extra)
+        self.units = dict(zip(names, units))
+        self.units.update({n: e[3] for n, e in extra.items()})
+        self._inputs = [(self.n_out + i, J, f, o) for i, (J, f, o, _u) in
+                        enumerate(extra.values())]
+        self.t0, self.t_end = float(t0), float(t_end)
+        self.accumulator = SummaryAccumulator(self.names, t0, h, self.settle)
+        if self.envelope_buckets:
+            self.envelope = Envelope(len(self.names), t0, t_end, self.envelope_buckets)
+        if self.csv_path is not None:
+            self.csv = CsvWriter(self.csv_path, self.names, self.units, self.csv_every)
+        self._times, self._rows = [], []
+        self.count = 0
+        self.first = self.last = None
+
+    def write(self, times, rows):
+        """Take ``rows`` (shape ``(n, len(names))`` of :meth:`begin`) at ``times``."""
+        n = len(times)
+        if not n:
+            return
+        full = np.empty((n, len(self.names)))
+        full[:, :self.n_out] = rows
+        for j, J, f, o in self._inputs:
+            full[:, j] = f * full[:, J] + o
+        times = np.array(times, dtype=float)
+        if self.first is None:
+            self.first = full[0].copy()
+        self.last = full[-1].copy()
+        self.count += n
+        if self.keep:
+            self._times.append(times)
+            self._rows.append(full)
+        if self.csv is not None:
+            self.csv.write(times, full)
+        self.accumulator.feed(times, full)
+        if self.envelope is not None:
+            self.envelope.feed(times, full)
+
+    def first_last(self):
+        """Name -> array of the first and last recorded value (for the energy ledger)."""
+        if self.first is None:
+            return {}
+        return {n: np.array([self.first[j], self.last[j]]) for j, n in enumerate(self.names)}
+
+    def arrays(self):
+        """``(time, values)`` of what was kept (empty when ``keep`` is false)."""
+        if not self.keep or not self._times:
+            return np.zeros(0), {}
+        if len(self._times) > 1:
+            self._times = [np.concatenate(self._times)]
+            self._rows = [np.concatenate(self._rows)]
+        t, rows = self._times[0], self._rows[0]
+        return t, {n: rows[:, j] for j, n in enumerate(self.names)}
+
+    def close(self):
+        """Put the CSV file in place (if any); returns its path or ``None``."""
+        return self.csv.close() if self.csv is not None else None
+
+    def discard(self):
+        """Drop the unfinished CSV file (if any)."""
+        if self.csv is not None:
+            self.csv.discard()
+
+
+def _steps_text(result):
     steps = f"{result.algorithm}, {result.accepted_steps} accepted"
     if result.algorithm == "adaptive":
         steps += f" / {result.rejected_steps} rejected steps"
@@ -334,14 +741,75 @@ def summarize(result, settle=0.0, static_load=None):
     if "coupling_evaluations" in stats:
         steps += (f"; implicit coupling, {stats['coupling_evaluations']} evaluations, "
                   f"{stats['coupling_unconverged']} steps not converged")
-    return Summary(duration=T, absorbers=absorbers, P_avg_total=p_total,
-                   P_peak_total=float(np.max(power_sum)) if absorbers and len(t) else 0.0,
-                   a_w=a_w, tire_load=tire, steps=steps, ledger=result.ledger,
-                   system=result.system, wall_time=result.wall_time)
+    return steps
+
+
+def summarize(result, settle=None, static_load=None):
+    """Compute the :class:`Summary` of a :class:`Result`.
+
+    Parameters
+    ----------
+    result : Result
+    settle : float, optional
+        Seconds at the start left out of the RMS figures (transients);
+        default 0, or the recorder's for a run whose signals were not kept.
+    static_load : float or dict, optional
+        Static tire load [N] (or vehicle component -> load) when it cannot
+        be computed from the parameters ``m_s`` and ``m_u``.
+
+    Returns
+    -------
+    Summary
+
+    Raises
+    ------
+    ParameterError
+        For a negative or non-finite ``settle``, or a ``settle`` other than
+        the recorder's when the signals were not kept.
+    """
+    meta = dict(steps=_steps_text(result), ledger=result.ledger, system=result.system,
+                wall_time=result.wall_time, parameters=result.parameters,
+                static_load=static_load, partial=result.partial)
+    rec = result.recording
+    if not result.values and rec is not None and rec.accumulator is not None:
+        if settle is not None and float(settle) != rec.settle:
+            raise ParameterError(
+                f"settle = {settle!r} s: this run's signals were not kept; its summary was "
+                f"computed with settle = {rec.settle:g} s while it ran")
+        return rec.accumulator.summary(**meta)
+    names = result.names
+    t = np.asarray(result.time, dtype=float)
+    t0 = float(t[0]) if len(t) else 0.0
+    acc = SummaryAccumulator(names, t0, _uniform_step(result.algorithm, result.step),
+                             0.0 if settle is None else settle)
+    if len(t):
+        acc.feed(t, np.column_stack([np.asarray(result.values[n], dtype=float)
+                                     for n in names]) if names else np.zeros((len(t), 0)))
+    return acc.summary(**meta)
+
+
+def _plot_data(result):
+    rec = result.recording
+    if not result.values and rec is not None and rec.envelope is not None:
+        t, y = rec.envelope.series()
+        return t, {n: y[:, j] for j, n in enumerate(rec.names)}
+    names = result.names
+    t = np.asarray(result.time, dtype=float)
+    if not len(t):
+        return t, {n: np.zeros(0) for n in names}
+    env = Envelope(len(names), t[0], t[-1])
+    env.feed(t, np.column_stack([result.values[n] for n in names]))
+    te, y = env.series()
+    return te, {n: y[:, j] for j, n in enumerate(names)}
 
 
 def plot_result(result, out_dir, prefix="cosim"):
-    """Plot the main signals as PNG files (matplotlib's Agg backend).
+    """Plot the main signals as a PNG file (matplotlib's Agg canvas, without pyplot).
+
+    Each signal is drawn as its minimum/maximum envelope over 2000 time
+    slices (:class:`Envelope`), which is what a full-resolution line shows
+    at this size. The file is written to a temporary name in ``out_dir`` and
+    renamed.
 
     Parameters
     ----------
@@ -357,15 +825,12 @@ def plot_result(result, out_dir, prefix="cosim"):
         ``{"signals": Path}``: road and body acceleration, absorber velocity
         and force, harvested power, suspension travel and tire load.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t = result.time
-    v = result.values
+    t, v = _plot_data(result)
 
     def pick(suffixes):
         return [n for n in v if n.rpartition(".")[2] in suffixes]
@@ -380,8 +845,10 @@ def plot_result(result, out_dir, prefix="cosim"):
          [n for n in v if n.rpartition(".")[2].startswith("F_tire_dyn")][:4]),
     ]
     panels = [p for p in panels if p[1]]
-    fig, axes = plt.subplots(len(panels) or 1, 1, figsize=(9, 1.9 * max(len(panels), 1) + 0.6),
-                             sharex=True, squeeze=False)
+    height = 1.9 * max(len(panels), 1) + 0.6
+    fig = Figure(figsize=(9, height))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(panels) or 1, 1, sharex=True, squeeze=False)
     for ax, (label, names) in zip(axes[:, 0], panels):
         for n in names:
             ax.plot(t, v[n], lw=0.7, label=n)
@@ -389,11 +856,20 @@ def plot_result(result, out_dir, prefix="cosim"):
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"{result.system}: {result.algorithm}, h = {result.step:g} s", fontsize=10)
-    fig.tight_layout()
+    title = f"{result.system}: {result.algorithm}, h = {result.step:g} s"
+    if result.partial:
+        title += f" (partial: {result.partial})"
+    fig.suptitle(title, fontsize=10, y=1.0 - 0.08 / height)
+    # Fixed margins [in]: tight_layout would measure every label in an extra draw.
+    fig.subplots_adjust(left=1.0 / 9.0, right=1.0 - 0.15 / 9.0, bottom=0.5 / height,
+                        top=1.0 - 0.4 / height, hspace=0.12)
     path = out_dir / f"{prefix}_signals.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    tmp = _temp_path(path)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return {"signals": path}
 
 

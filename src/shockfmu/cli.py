@@ -1,6 +1,7 @@
 """The ``shockfmu`` command: build, bench, cosim, reproduce, identify, doctor."""
 
 import argparse
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -79,7 +80,15 @@ def _cmd_doctor(args):
 def _cmd_cosim(args):
     from shockfmu.cosim import cli as cosim_cli
 
-    return cosim_cli.main(args.rest)
+    status = cosim_cli.main(args.rest)
+    if args.as_program:
+        # Everything is written and closed: end without the interpreter's teardown of the
+        # FMUs' modules and numpy/matplotlib (0.1-0.2 s of a 1.5 s command).
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(status)
+    return status
 
 
 def _cmd_identify(args):
@@ -139,9 +148,11 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of the ``shockfmu`` console script."""
+    as_program = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     args, rest = parser.parse_known_args(argv)
+    args.as_program = as_program
     if getattr(args, "passthrough", False):
         args.rest = rest
     elif rest:

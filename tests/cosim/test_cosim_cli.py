@@ -80,3 +80,113 @@ def test_no_feedthrough_runs_libcosims_algorithm(fake_reader, tmp_path):
             "--no-plots", "--no-progress"]
     assert cli.main(argv) == 0
     assert (out / "results.csv").is_file()
+
+
+# --------------------------------------------------- output folder, options, shipped FMUs
+@pytest.fixture
+def no_run(monkeypatch):
+    """Make a run that starts fail the test: what is checked must be checked before it."""
+    from shockfmu.cosim.master import Master
+
+    def run(*args, **kwargs):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr(Master, "run", run)
+
+
+def test_out_that_is_a_file_is_refused_before_the_run(fake_reader, tmp_path, capsys, no_run):
+    f = tmp_path / "results"
+    f.write_text("not a folder")
+    assert cli.main(["system.ssd", "--out", str(f), "--no-progress"]) == 1
+    assert f"--out {f}: is a file, not a folder" in capsys.readouterr().err
+    assert f.read_text() == "not a folder"
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "geteuid") or __import__("os").geteuid() == 0,
+                    reason="root writes into read-only folders")
+def test_out_that_is_not_writable_is_refused_before_the_run(fake_reader, tmp_path, capsys,
+                                                            no_run):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        assert cli.main(["system.ssd", "--out", str(ro / "o"), "--no-progress"]) == 1
+    finally:
+        ro.chmod(0o700)
+    assert "cannot create the folder" in capsys.readouterr().err
+
+
+def test_out_held_by_another_run_is_refused(fake_reader, tmp_path, capsys, no_run):
+    out = tmp_path / "o"
+    with cli.OutputLock(out):
+        assert cli.main(["system.ssd", "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert f"--out {out}: another shockfmu cosim run (pid " in err and "choose another --out" in err
+    assert [p.name for p in out.iterdir()] == [".shockfmu-cosim.lock"]
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--csv-every", "0"], "argument --csv-every: '0': must be an integer >= 1"),
+    (["--csv-every", "-3"], "argument --csv-every: '-3': must be an integer >= 1"),
+    (["--csv-every", "2.5"], "argument --csv-every: '2.5': not an integer"),
+    (["--settle", "-1"], "argument --settle: '-1': must be a finite number >= 0"),
+    (["--settle", "nan"], "argument --settle: 'nan': must be a finite number >= 0"),
+    (["--step", "0"], "argument --step: '0': must be a finite number > 0"),
+    (["--stop-time", "-5"], "argument --stop-time: '-5': must be a finite number > 0"),
+], ids=["csv-every-0", "csv-every-negative", "csv-every-float", "settle-negative",
+        "settle-nan", "step-0", "stop-negative"])
+def test_bad_options_are_refused_with_a_message(capsys, argv, message):
+    assert cli.main([*argv, "--no-progress"]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_settle_not_shorter_than_the_run_is_refused_before_it(fake_reader, tmp_path, capsys,
+                                                               no_run):
+    argv = ["system.ssd", "--settle", "0.1", "--out", str(tmp_path / "o"), "--no-progress"]
+    assert cli.main(argv) == 1
+    assert "--settle 0.1 s: not shorter than the run (0.1 s)" in capsys.readouterr().err
+
+
+def test_absurd_number_of_steps_is_refused_before_the_run(tmp_path, capsys, no_run):
+    # 60 s at 1 ns: 6e10 steps (the issue: a 27 GiB array, then a traceback)
+    assert cli.main(["--step", "1e-9", "--out", str(tmp_path / "o"), "--no-progress"]) == 1
+    assert "--step 1e-09 s: 6e+10 communication steps for 60 s" in capsys.readouterr().err
+
+
+def test_a_tiny_step_simply_runs(fake_reader, tmp_path):
+    out = tmp_path / "o"
+    argv = ["system.ssd", "--step", "1e-9", "--stop-time", "5e-6", "--out", str(out),
+            "--no-plots", "--no-progress", "--csv-every", "1000"]
+    assert cli.main(argv) == 0
+    t = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)[:, 0]
+    np.testing.assert_allclose(t, np.arange(6) * 1e-6, rtol=0, atol=1e-15)
+
+
+def test_csv_every_keeps_the_last_time_point(fake_reader, tmp_path):
+    out = tmp_path / "o"
+    argv = ["system.ssd", "--csv-every", "7", "--out", str(out), "--no-plots", "--no-progress"]
+    assert cli.main(argv) == 0
+    t = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)[:, 0]
+    # 0.1 s at 1 ms: rows 0, 7, ..., 98 and the last, 100
+    np.testing.assert_allclose(t, [*(1e-3 * np.arange(0, 101, 7)), 0.1], rtol=0, atol=1e-12)
+
+
+def test_a_shipped_system_whose_fmu_is_not_built_gets_it_built(tmp_path, monkeypatch, capsys):
+    import shutil
+    from pathlib import Path
+
+    repo = Path(__file__).parents[2]
+    fmus = ensure_built(["bench_rig", "load_constant", "rack_pinion"])
+    # A copy of the shipped layout (ssp/ next to fmus/) whose rack_pinion FMU is missing.
+    (tmp_path / "ssp").mkdir()
+    (tmp_path / "fmus").mkdir()
+    for f in ("bench_ch2.ssd", "bench_ch2.ssv"):
+        shutil.copy(repo / "ssp" / f, tmp_path / "ssp" / f)
+    for name in ("bench_rig", "load_constant"):
+        shutil.copy(fmus[name], tmp_path / "fmus" / f"{name}.fmu")
+    monkeypatch.setenv("SHOCKFMU_FMU_DIR", str(tmp_path / "fmus"))
+    argv = [str(tmp_path / "ssp" / "bench_ch2.ssd"), "--stop-time", "0.01", "--out",
+            str(tmp_path / "o"), "--no-plots", "--no-progress"]
+    assert cli.main(argv) == 0, capsys.readouterr().err
+    assert (tmp_path / "fmus" / "rack_pinion.fmu").is_file()
+    assert (tmp_path / "o" / "results.csv").is_file()

@@ -401,7 +401,7 @@ def _run(args, workdir, interrupts):
         interrupts.master = master
         rec = Recorder(keep=False, csv=out / "results.csv" if out is not None else None,
                        csv_every=args.csv_every, settle=args.settle,
-                       envelope=0 if args.no_plots or out is None else 2000)
+                       envelope=0 if args.no_plots or out is None else 1000)
         try:
             result = master.run(args.stop_time, progress=not args.no_progress, recorder=rec)
         except BaseException:
@@ -428,7 +428,8 @@ def _run(args, workdir, interrupts):
             lock.release()
     print("\n".join(lines))
     if args.timings:
-        timings["master (its own wall time)"] = result.wall_time
+        timings["master"] = result.wall_time
+        timings["recording (in master)"] = rec.seconds
         print("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in timings.items()),
               file=sys.stderr)
     return 0

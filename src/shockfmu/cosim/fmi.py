@@ -94,8 +94,9 @@ class FMUInstance:
     messages : collections.deque of str
         The last 200 log messages of the instance, ``"[status] category: text"``.
     phase : str
-        ``"instantiated"``, ``"initialized"``, ``"failed"``, ``"terminated"``
-        or ``"freed"``.
+        ``"instantiated"``, ``"initialized"``, ``"failed"`` (after
+        ``fmi2Error``), ``"fatal"`` (after ``fmi2Fatal``), ``"terminated"``,
+        ``"freed"`` or ``"abandoned"`` (a fatal instance, never freed).
     component : int
         The ``fmi2Component`` pointer.
     set_real, get_real, do_step : ctypes function pointers
@@ -146,7 +147,9 @@ class FMUInstance:
     # ------------------------------------------------------------ helpers
     def fail(self, call, status, time=None):
         """Build the :class:`FMIStatusError` of a failed call (and mark the instance)."""
-        if status >= _ERROR:
+        if status >= _FATAL:
+            self.phase = "fatal"  # FMI 2.0: no further call to any instance of the FMU
+        elif status >= _ERROR and self.phase != "fatal":
             self.phase = "failed"
         return FMIStatusError(self.name, call, status, time, list(self.messages))
 
@@ -266,8 +269,16 @@ class FMUInstance:
                 self.messages.append(f"[master] fmi2Terminate returned {STATUS[status]}")
 
     def free(self):
-        """``fmi2FreeInstance`` and unload the library (once)."""
-        if self.phase == "freed":
+        """``fmi2FreeInstance`` and unload the library (once).
+
+        After ``fmi2Fatal`` FMI 2.0 allows no call at all, ``fmi2FreeInstance``
+        included: the instance and its library are then left as they are
+        (phase ``"abandoned"``) until the process ends.
+        """
+        if self.phase in ("freed", "abandoned"):
+            return
+        if self.phase == "fatal":
+            self.phase = "abandoned"
             return
         try:
             self._fn.fmi2FreeInstance(self.component)
@@ -328,6 +339,11 @@ class FMUPool:
 
         Never raises: problems are collected in :attr:`shutdown_errors`.
         """
+        # fmi2Fatal corrupts every instance of that FMU (FMI 2.0, 2.1.3): none is called again.
+        fatal = {i.interface.source for i in self.instances.values() if i.phase == "fatal"}
+        for inst in self.instances.values():
+            if inst.interface.source in fatal and inst.phase != "freed":
+                inst.phase = "fatal"
         for inst in reversed(list(self.instances.values())):
             try:
                 inst.terminate()
@@ -351,4 +367,4 @@ class FMUPool:
     @property
     def all_freed(self):
         """Whether every instance created by the pool has been freed."""
-        return all(i.phase == "freed" for i in self.instances.values())
+        return all(i.phase in ("freed", "abandoned") for i in self.instances.values())

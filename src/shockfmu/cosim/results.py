@@ -260,7 +260,12 @@ def _temp_path(path):
     import tempfile
 
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the result is not
+    finally:
+        os.close(fd)
     return Path(tmp)
 
 
@@ -572,7 +577,7 @@ class Envelope:
     buckets : int
     """
 
-    def __init__(self, ncols, t0, t1, buckets=2000):
+    def __init__(self, ncols, t0, t1, buckets=1000):
         self.t0 = float(t0)
         self.width = max(float(t1) - self.t0, 1e-300) / buckets
         self.B = int(buckets)
@@ -627,7 +632,7 @@ class Recorder:
     + offset``) as columns, so every consumer sees the same table.
     """
 
-    def __init__(self, keep=True, csv=None, csv_every=1, settle=0.0, envelope=2000,
+    def __init__(self, keep=True, csv=None, csv_every=1, settle=0.0, envelope=1000,
                  chunk_rows=4096):
         self.keep = bool(keep)
         self.csv_path = Path(csv) if csv is not None else None
@@ -644,6 +649,7 @@ class Recorder:
         self._times, self._rows = [], []
         self.count = 0
         self.first = self.last = None
+        self.seconds = 0.0  # wall time spent in write() [s]
 
     def begin(self, names, units, inputs, t0, t_end, h):
         """Start a run.
@@ -687,6 +693,7 @@ class Recorder:
         n = len(times)
         if not n:
             return
+        start = _time.perf_counter()
         full = np.empty((n, len(self.names)))
         full[:, :self.n_out] = rows
         for j, J, f, o in self._inputs:
@@ -704,6 +711,7 @@ class Recorder:
         self.accumulator.feed(times, full)
         if self.envelope is not None:
             self.envelope.feed(times, full)
+        self.seconds += _time.perf_counter() - start
 
     def first_last(self):
         """Name -> array of the first and last recorded value (for the energy ledger)."""
@@ -806,7 +814,7 @@ def _plot_data(result):
 def plot_result(result, out_dir, prefix="cosim"):
     """Plot the main signals as a PNG file (matplotlib's Agg canvas, without pyplot).
 
-    Each signal is drawn as its minimum/maximum envelope over 2000 time
+    Each signal is drawn as its minimum/maximum envelope over 1000 time
     slices (:class:`Envelope`), which is what a full-resolution line shows
     at this size. The file is written to a temporary name in ``out_dir`` and
     renamed.
@@ -866,7 +874,8 @@ def plot_result(result, out_dir, prefix="cosim"):
     path = out_dir / f"{prefix}_signals.png"
     tmp = _temp_path(path)
     try:
-        fig.savefig(tmp, dpi=110, format="png")
+        # zlib level 1: the file is 1.5 times larger, written in a third of the time
+        fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": 1})
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -32,21 +32,31 @@ import time
 
 
 def run_command(out, stop_time=None, extra=()):
-    """One ``shockfmu cosim`` process; returns (wall [s], its --timings, its stdout)."""
+    """One ``shockfmu cosim`` process: (wall [s], its --timings, CPU seconds, its stdout)."""
     argv = [sys.executable, "-m", "shockfmu.cli", "cosim", "--out", str(out), "--no-progress",
             "--timings", *extra]
     if stop_time is not None:
         argv += ["--stop-time", str(stop_time)]
     t = time.perf_counter()
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    stdout, stderr = proc.communicate()
-    wall = time.perf_counter() - t
+    with tempfile.TemporaryFile("w+") as so, tempfile.TemporaryFile("w+") as se:
+        proc = subprocess.Popen(argv, stdout=so, stderr=se, text=True)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        so.seek(0)
+        se.seek(0)
+        stdout, stderr = so.read(), se.read()
     if proc.returncode != 0:
         raise SystemExit(f"shockfmu cosim failed ({proc.returncode}):\n{stderr}")
-    line = [x for x in stderr.splitlines() if x.startswith("timings [s]:")][-1]
-    timings = {k.strip(): float(v) for k, v in
-               re.findall(r"([a-z ,()]+?) (\d+\.\d+)(?:,|$)", line.split(":", 1)[1])}
-    return wall, timings, stdout
+
+    def parse(tag):
+        line = [x for x in stderr.splitlines() if x.startswith(tag)][-1]
+        return {k.strip(): float(v) for k, v in
+                re.findall(r"([a-z ,()]+?) (\d+\.\d+)(?:,|$)", line.split(":", 1)[1])}
+
+    cpu = parse("cpu [s]:")
+    cpu["process"] = usage.ru_utime + usage.ru_stime
+    return wall, parse("timings [s]:"), cpu, stdout
 
 
 def peak_rss_mb(out, stop_time):
@@ -71,21 +81,27 @@ def main(argv=None):
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         runs = [run_command(os.path.join(tmp, f"r{i}")) for i in range(args.repeat)]
-        wall, timings, stdout = min(runs, key=lambda r: r[0])
+        wall, timings, cpu, stdout = min(runs, key=lambda r: r[0])
         duration = float(re.search(r"summary \(([\d.]+) s;", stdout).group(1))
         print(f"shockfmu cosim (built-in scenario, {duration:g} s simulated), best of "
               f"{args.repeat}: walls {', '.join(f'{r[0]:.3f}' for r in runs)} s")
-        inside = sum(v for k, v in timings.items() if k in ("load", "run", "summary", "csv",
-                                                           "plots", "imports"))
-        print(f"  {'process (whole)':32s} {wall:7.3f} s")
-        print(f"  {'start, imports, exit':32s} {wall - inside:7.3f} s")
+        phases = ("imports", "load", "run", "summary", "csv", "plots")
+        inside = sum(timings.get(k, 0.0) for k in phases)
+        inside_cpu = sum(cpu.get(k, 0.0) for k in phases)
+        print(f"  {'phase':32s} {'wall s':>7s} {'cpu s':>7s}")
+        print(f"  {'process (whole)':32s} {wall:7.3f} {cpu['process']:7.3f}")
+        print(f"  {'start, imports, exit':32s} {wall - inside:7.3f} "
+              f"{cpu['process'] - inside_cpu:7.3f}")
         for k in ("load", "run", "recording (in master)", "summary", "csv", "plots"):
             if k in timings:
-                print(f"  {k:32s} {timings[k]:7.3f} s")
+                print(f"  {k:32s} {timings[k]:7.3f} {cpu.get(k, float('nan')):7.3f}")
         master = timings["master"]
-        print(f"  {'master (its own run time)':32s} {master:7.3f} s")
+        print(f"  {'master (its own run time)':32s} {master:7.3f}")
         print(f"command / master: {wall / master:.2f}   "
               f"real-time factor: command {duration / wall:.1f}x, master {duration / master:.1f}x")
+        best_cpu = min(r[2]["process"] for r in runs)
+        print(f"least CPU time of the process: {best_cpu:.3f} s "
+              f"({duration / best_cpu:.1f}x real time)")
         if args.long > 0:
             short = peak_rss_mb(os.path.join(tmp, "short"), 60.0)
             long = peak_rss_mb(os.path.join(tmp, "long"), args.long)

@@ -206,3 +206,22 @@ def test_stop_request_ends_the_run_after_the_step_with_a_partial_result():
     assert master.instances and all(i.phase == "freed" for i in master.instances.values())
     # the flag is cleared: the next run goes to the end
     assert master.run(0.1, progress=False).partial is None
+
+
+def test_plot_of_a_streamed_run_draws_every_panel(tmp_path):
+    from PIL import Image
+
+    from shockfmu.cosim.results import plot_result
+
+    rec = Recorder(keep=False, envelope=1000)
+    streamed = Master(default_system()).run(2.0, progress=False, recorder=rec)
+    path = plot_result(streamed, tmp_path)["signals"]
+    img = np.asarray(Image.open(path).convert("RGB"))
+    assert img.shape[1] == 990
+    # six panels (road, body acceleration, force, power, travel, tire load), each with
+    # pixels of the first line colour in it
+    blue = np.all(img == (31, 119, 180), axis=2)
+    rows = np.flatnonzero(blue.any(axis=1))
+    bands = np.split(rows, np.flatnonzero(np.diff(rows) > 5) + 1)
+    assert len(bands) == 6
+    assert not list(tmp_path.glob(".*.tmp"))

@@ -374,13 +374,14 @@ def _check_run(args, system, master):
 
 def _run(args, workdir, interrupts):
     """Load, run, report; ``workdir`` holds an unpacked ``.ssp`` during the run."""
-    clock = [time.perf_counter()]
-    timings = {}
+    clock = [time.perf_counter(), time.process_time()]
+    timings, cpu = {}, {}
 
     def phase(name):
-        now = time.perf_counter()
-        timings[name] = timings.get(name, 0.0) + now - clock[0]
-        clock[0] = now
+        now = time.perf_counter(), time.process_time()
+        timings[name] = timings.get(name, 0.0) + now[0] - clock[0]
+        cpu[name] = cpu.get(name, 0.0) + now[1] - clock[1]
+        clock[:] = now
 
     from shockfmu.cosim.master import Master
     from shockfmu.cosim.results import Recorder, plot_result
@@ -431,6 +432,8 @@ def _run(args, workdir, interrupts):
         timings["master"] = result.wall_time
         timings["recording (in master)"] = rec.seconds
         print("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in timings.items()),
+              file=sys.stderr)
+        print("cpu [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in cpu.items()),
               file=sys.stderr)
     return 0
 

@@ -1113,10 +1113,10 @@ class Master:
         )
 
     # ------------------------------------------------------------ recording
-    def _record(self, t):
-        """Append the communication point ``t`` (the output buffer) to the chunk."""
+    def _record(self, t, row=None):
+        """Append the communication point ``t`` (``row``, default the output buffer)."""
         i = self._chunk_n
-        self._chunk[i] = self._big_np
+        self._chunk[i] = self._big_np if row is None else row
         self._chunk_t[i] = t
         self._chunk_n = i + 1
         if i + 1 == len(self._chunk_t):
@@ -1260,11 +1260,7 @@ class Master:
                 self._free_saved(saved)
                 t = t + H
                 if mid is not None:
-                    self._chunk[self._chunk_n] = mid  # the midpoint goes in before t
-                    self._chunk_t[self._chunk_n] = t - 0.5 * H
-                    self._chunk_n += 1
-                    if self._chunk_n == len(self._chunk_t):
-                        self._flush()
+                    self._record(t - 0.5 * H, mid)
                 self._record(t)
                 if len(coupled):
                     scale = np.maximum(scale, np.abs(yf))

@@ -584,6 +584,12 @@ class Envelope:
         self.lo = np.full((self.B, ncols), np.inf)
         self.hi = np.full((self.B, ncols), -np.inf)
         self.t = np.full(self.B, np.nan)
+        self.t_last = self.t0
+
+    @property
+    def span(self):
+        """``(first, last)`` time fed [s]."""
+        return self.t0, self.t_last
 
     def feed(self, times, rows):
         """Take the next chunk (times increasing)."""
@@ -596,6 +602,7 @@ class Envelope:
         self.hi[ub] = np.maximum(self.hi[ub], np.maximum.reduceat(rows, starts, axis=0))
         fresh = np.isnan(self.t[ub])
         self.t[ub[fresh]] = np.asarray(times)[starts[fresh]]
+        self.t_last = float(times[-1])
 
     def series(self):
         """``(t, y)``: two points per filled slice, ``y`` of shape ``(2 m, ncols)``."""
@@ -800,24 +807,165 @@ def _plot_data(result):
     rec = result.recording
     if not result.values and rec is not None and rec.envelope is not None:
         t, y = rec.envelope.series()
-        return t, {n: y[:, j] for j, n in enumerate(rec.names)}
+        return t, {n: y[:, j] for j, n in enumerate(rec.names)}, rec.envelope.span
     names = result.names
     t = np.asarray(result.time, dtype=float)
     if not len(t):
-        return t, {n: np.zeros(0) for n in names}
+        return t, {n: np.zeros(0) for n in names}, None
     env = Envelope(len(names), t[0], t[-1])
     env.feed(t, np.column_stack([result.values[n] for n in names]))
     te, y = env.series()
-    return te, {n: y[:, j] for j, n in enumerate(names)}
+    return te, {n: y[:, j] for j, n in enumerate(names)}, env.span
+
+
+#: Line colours of the plots (matplotlib's default cycle).
+_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40))
+
+
+def _nice_ticks(lo, hi, n=5):
+    """About ``n`` round tick values (1, 2, 2.5 or 5 times a power of ten) in [lo, hi]."""
+    span = hi - lo
+    if not (math.isfinite(span) and span > 0):
+        return [lo]
+    raw = span / n
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1.0, 2.0, 2.5, 5.0, 10.0) if m * mag >= raw)
+    k0, k1 = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+    return [k * step for k in range(k0, k1 + 1)]
+
+
+def _tick_label(x, step):
+    """Tick text with as many decimals as the tick step needs (0.025 -> 3)."""
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e5 or abs(x) < 1e-3:
+        return f"{x:.3g}"
+    decimals = 0
+    while decimals < 12 and abs(round(step, decimals) - step) > 1e-9 * step:
+        decimals += 1
+    return f"{x:.{decimals}f}"
+
+
+def _render_png(path, title, panels, t, span=None, xlabel="time [s]", width=990, scale=1):
+    """Draw stacked line panels into a PNG file with Pillow.
+
+    Drawn at ``scale`` times the size and reduced (anti-aliasing).  Each panel
+    is ``(y label, [(name, y array), ...])`` over the common ``t``; ``span``
+    is the time axis' ``(start, end)`` (default: that of ``t``).
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    S = scale
+    n = max(len(panels), 1)
+    panel_h, top, bottom, left, right, gap = 190, 40, 55, 105, 15, 16
+    height = top + n * panel_h + (n - 1) * gap + bottom
+    img = Image.new("RGB", (width * S, height * S), "white")
+    d = ImageDraw.Draw(img)
+
+    def font(px):
+        try:
+            return ImageFont.load_default(size=px * S)
+        except TypeError:  # Pillow < 10.1: the fixed bitmap font
+            return ImageFont.load_default()
+
+    f_tick, f_label, f_title = font(11), font(10), font(13)
+    black, grey = (0, 0, 0), (225, 225, 225)
+    t = np.asarray(t, dtype=float)
+    finite_t = t[np.isfinite(t)]
+    t0, t1 = (float(finite_t.min()), float(finite_t.max())) if len(finite_t) else (0.0, 1.0)
+    if span is not None:
+        t0, t1 = min(t0, span[0]), max(t1, span[1])
+    if t1 <= t0:
+        t1 = t0 + 1.0
+    xt = _nice_ticks(t0, t1, 7)
+    x0, x1 = left * S, (width - right) * S
+
+    def X(v):
+        return x0 + (np.asarray(v) - t0) / (t1 - t0) * (x1 - x0)
+
+    tw = d.textlength(title, font=f_title)
+    d.text(((width * S - tw) / 2, 12 * S), title, fill=black, font=f_title)
+    for k, (label, series) in enumerate(panels):
+        y0 = (top + k * (panel_h + gap)) * S
+        y1 = y0 + panel_h * S
+        vals = [np.asarray(y, dtype=float) for _name, y in series]
+        fin = np.concatenate([v[np.isfinite(v)] for v in vals]) if vals else np.zeros(0)
+        lo, hi = (float(fin.min()), float(fin.max())) if len(fin) else (-1.0, 1.0)
+        if hi <= lo:
+            lo, hi = lo - 1.0, hi + 1.0
+        pad = 0.05 * (hi - lo)
+        lo, hi = lo - pad, hi + pad
+
+        def Y(v, lo=lo, hi=hi, y0=y0, y1=y1):
+            return y1 - (np.asarray(v) - lo) / (hi - lo) * (y1 - y0)
+
+        yt = _nice_ticks(lo, hi, 6)
+        ystep = yt[1] - yt[0] if len(yt) > 1 else 1.0
+        widest = 0.0
+        for v in xt:
+            d.line([(X(v), y0), (X(v), y1)], fill=grey, width=S)
+        for v in yt:
+            y = float(Y(v))
+            d.line([(x0, y), (x1, y)], fill=grey, width=S)
+            d.line([(x0 - 4 * S, y), (x0, y)], fill=black, width=S)
+            text = _tick_label(v, ystep)
+            tw = d.textlength(text, font=f_tick)
+            widest = max(widest, tw)
+            d.text((x0 - 7 * S - tw, y - 7 * S), text, fill=black, font=f_tick)
+        for j, ((name, _y), v) in enumerate(zip(series, vals)):
+            ok = np.isfinite(v) & np.isfinite(t)
+            xs, ys = X(t), Y(np.where(ok, v, 0.0))
+            # one polyline per run of finite values
+            edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0]))
+            for a, b in zip(edges[::2], edges[1::2]):
+                pts = np.column_stack([xs[a:b], ys[a:b]]).ravel().tolist()
+                if len(pts) >= 4:
+                    d.line(pts, fill=_COLORS[j % len(_COLORS)], width=S)
+                elif len(pts) == 2:
+                    d.point(pts, fill=_COLORS[j % len(_COLORS)])
+        # legend, upper right, on a white box
+        names = [name for name, _y in series]
+        lw = max(d.textlength(name, font=f_label) for name in names) if names else 0
+        d.rectangle([x1 - lw - 40 * S, y0 + 3 * S, x1 - 3 * S, y0 + (7 + 15 * len(names)) * S],
+                    fill="white", outline=(200, 200, 200), width=S)
+        for j, name in enumerate(names):
+            ly = y0 + (6 + 15 * j) * S
+            tw = d.textlength(name, font=f_label)
+            lx = x1 - 8 * S - tw
+            d.line([(lx - 26 * S, ly + 7 * S), (lx - 6 * S, ly + 7 * S)],
+                   fill=_COLORS[j % len(_COLORS)], width=2 * S)
+            d.text((lx, ly), name, fill=black, font=f_label)
+        d.rectangle([x0, y0, x1, y1], outline=black, width=S)
+        # y label, turned a quarter
+        tw = int(d.textlength(label, font=f_label)) + 2 * S
+        lab = Image.new("RGB", (tw, 16 * S), "white")
+        ImageDraw.Draw(lab).text((S, 0), label, fill=black, font=f_label)
+        lab = lab.rotate(90, expand=True)
+        img.paste(lab, (max(0, int(x0 - 12 * S - widest - lab.width)),
+                        int((y0 + y1) / 2 - lab.height / 2)))
+    yb = (top + n * panel_h + (n - 1) * gap) * S
+    for v in xt:
+        x = float(X(v))
+        d.line([(x, yb), (x, yb + 4 * S)], fill=black, width=S)
+        text = _tick_label(v, xt[1] - xt[0] if len(xt) > 1 else 1.0)
+        tw = d.textlength(text, font=f_tick)
+        d.text((x - tw / 2, yb + 7 * S), text, fill=black, font=f_tick)
+    tw = d.textlength(xlabel, font=f_label)
+    d.text(((x0 + x1) / 2 - tw / 2, yb + 27 * S), xlabel, fill=black, font=f_label)
+    if S > 1:
+        img = img.reduce(S)
+    img.save(path, format="PNG", compress_level=1)
 
 
 def plot_result(result, out_dir, prefix="cosim"):
-    """Plot the main signals as a PNG file (matplotlib's Agg canvas, without pyplot).
+    """Plot the main signals as a PNG file.
 
     Each signal is drawn as its minimum/maximum envelope over 1000 time
     slices (:class:`Envelope`), which is what a full-resolution line shows
-    at this size. The file is written to a temporary name in ``out_dir`` and
-    renamed.
+    at this size.  The panels are drawn with Pillow (lines, ticks, labels,
+    legend): importing and starting matplotlib would cost more than half a
+    second, about as much as the rest of a default run after its loop.
+    The file is written to a temporary name in ``out_dir`` and renamed.
 
     Parameters
     ----------
@@ -833,12 +981,9 @@ def plot_result(result, out_dir, prefix="cosim"):
         ``{"signals": Path}``: road and body acceleration, absorber velocity
         and force, harvested power, suspension travel and tire load.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t, v = _plot_data(result)
+    t, v, span = _plot_data(result)
 
     def pick(suffixes):
         return [n for n in v if n.rpartition(".")[2] in suffixes]
@@ -852,30 +997,14 @@ def plot_result(result, out_dir, prefix="cosim"):
         ("dynamic tire load [N]",
          [n for n in v if n.rpartition(".")[2].startswith("F_tire_dyn")][:4]),
     ]
-    panels = [p for p in panels if p[1]]
-    height = 1.9 * max(len(panels), 1) + 0.6
-    fig = Figure(figsize=(9, height))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(panels) or 1, 1, sharex=True, squeeze=False)
-    for ax, (label, names) in zip(axes[:, 0], panels):
-        for n in names:
-            ax.plot(t, v[n], lw=0.7, label=n)
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1, 0].set_xlabel("time [s]")
+    panels = [(label, [(n, v[n]) for n in names]) for label, names in panels if names]
     title = f"{result.system}: {result.algorithm}, h = {result.step:g} s"
     if result.partial:
-        title += f" (partial: {result.partial})"
-    fig.suptitle(title, fontsize=10, y=1.0 - 0.08 / height)
-    # Fixed margins [in]: tight_layout would measure every label in an extra draw.
-    fig.subplots_adjust(left=1.0 / 9.0, right=1.0 - 0.15 / 9.0, bottom=0.5 / height,
-                        top=1.0 - 0.4 / height, hspace=0.12)
+        title += f" (partial: {result.partial.partition(';')[0]})"
     path = out_dir / f"{prefix}_signals.png"
     tmp = _temp_path(path)
     try:
-        # zlib level 1: the file is 1.5 times larger, written in a third of the time
-        fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": 1})
+        _render_png(tmp, title, panels, t, span)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

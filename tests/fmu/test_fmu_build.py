@@ -57,7 +57,7 @@ def test_bundle_uses_unique_names_and_only_the_standard_library(fmus, name):
         assert stamp["slave_module"] == f"{name}_{hash8}"
         bundled = [n for n in zf.namelist() if n.startswith(f"resources/{pkg}/")]
         assert f"resources/{pkg}/fmu/slave.py" in bundled
-        for arc in bundled:
+        for arc in (n for n in bundled if n.endswith(".py")):
             tree = ast.parse(zf.read(arc).decode())
             for node in ast.walk(tree):
                 mods = ([a.name for a in node.names] if isinstance(node, ast.Import)
@@ -68,6 +68,24 @@ def test_bundle_uses_unique_names_and_only_the_standard_library(fmus, name):
                     assert top not in ("shockfmu", "quarter_car"), (arc, mod)
                     assert (top in sys.stdlib_module_names or top == pkg
                             or (top == "pythonfmu" and arc.endswith("fmu/slave.py"))), (arc, mod)
+
+
+def test_bundled_modules_carry_unchecked_bytecode_of_this_interpreter(fmus):
+    # Unpacking for a run does not keep file times: only unchecked-hash bytecode (PEP 552)
+    # spares the interpreter compiling every bundled module again.
+    import importlib.util
+
+    with zipfile.ZipFile(fmus["viscous"]) as zf:
+        names = set(zf.namelist())
+        sources = [n for n in names if n.startswith("resources/") and n.endswith(".py")]
+        assert sources
+        for src in sources:
+            pyc = importlib.util.cache_from_source(src).replace("\\", "/")
+            assert pyc in names, src
+            data = zf.read(pyc)
+            assert data[:4] == importlib.util.MAGIC_NUMBER
+            assert int.from_bytes(data[4:8], "little") == 0b01  # hash-based, unchecked
+            assert data[8:16] == importlib.util.source_hash(zf.read(src))
 
 
 def test_slave_script_names_the_unit_class(fmus):

@@ -361,7 +361,16 @@ def write_csv(result, path, every=1):
     Returns
     -------
     pathlib.Path
+
+    Raises
+    ------
+    ParameterError
+        For a run whose recorder did not keep the signals (its CSV was
+        written while it ran, see :class:`Recorder`).
     """
+    if not result.values and result.recording is not None and not result.recording.keep:
+        raise ParameterError("this run's signals were not kept; its recorder wrote them "
+                             f"while it ran ({result.recording.csv_path or 'no CSV file'})")
     names = result.names
     w = CsvWriter(path, names, result.units, every)
     try:

@@ -165,7 +165,8 @@ class OutputLock:
                 from None
         if not self._lock():
             try:
-                holder = os.pread(self._fd, 64, 0).decode("ascii", "replace").strip()
+                os.lseek(self._fd, 0, os.SEEK_SET)
+                holder = os.read(self._fd, 64).decode("ascii", "replace").strip()
             except OSError:
                 holder = ""
             os.close(self._fd)
@@ -175,7 +176,8 @@ class OutputLock:
                 f"--out {f}: another shockfmu cosim run{who} is writing to this folder; "
                 "wait for it to finish or choose another --out")
         os.ftruncate(self._fd, 0)
-        os.pwrite(self._fd, str(os.getpid()).encode("ascii"), 0)
+        os.lseek(self._fd, 0, os.SEEK_SET)
+        os.write(self._fd, str(os.getpid()).encode("ascii"))
         probe = f / f".write-test-{os.getpid()}"
         try:
             probe.write_bytes(b"")

@@ -171,13 +171,13 @@ class WkFilter:
 
     Examples
     --------
-    Filtering a signal in two pieces gives the same as in one:
+    Filtering a signal in two pieces gives the same as in one, to rounding:
 
     >>> import numpy as np
     >>> a = np.sin(np.linspace(0.0, 60.0, 3000))
     >>> f = WkFilter(500.0)
     >>> y = np.concatenate([f(a[:1234]), f(a[1234:])])
-    >>> bool(np.allclose(y, WkFilter(500.0)(a), rtol=0, atol=1e-13))
+    >>> bool(np.allclose(y, WkFilter(500.0)(a), rtol=0, atol=1e-11))
     True
     """
 

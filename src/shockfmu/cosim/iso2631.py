@@ -214,14 +214,17 @@ class WkFilter:
         out = np.empty(len(u))
         x = self.state
         if nb:
+            # einsum, not @: a multi-threaded BLAS on a busy or single core (taskset) makes
+            # a (nb, 256) x (256, 256) product 100 times slower than this loop.
             U = u[: nb * L].reshape(nb, L)
-            drive = U @ self._gain_T  # state increment of every block, (nb, n)
+            drive = np.einsum("bj,jk->bk", U, self._gain_T)  # state increment of each block
             starts = np.empty((nb, len(x)))
             AL = self._AL
             for k in range(nb):
                 starts[k] = x
                 x = AL @ x + drive[k]
-            out[: nb * L] = (U @ self._toe_T + starts @ self._obs_T).ravel()
+            out[: nb * L] = (np.einsum("bj,jk->bk", U, self._toe_T)
+                             + np.einsum("bn,nk->bk", starts, self._obs_T)).ravel()
         A, B, C, D = self._A, self._B, self._C, self._D
         for i in range(nb * L, len(u)):  # the tail shorter than a block, sample by sample
             out[i] = C @ x + D * u[i]

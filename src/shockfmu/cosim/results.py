@@ -518,7 +518,7 @@ class SummaryAccumulator:
             self._sumsq += (sel * sel).sum(axis=0)
         for name, f in self._wk.items():
             aw = f(ys[:, self.body[name]])
-            self._wk_sumsq[name] += float(np.dot(aw, aw))
+            self._wk_sumsq[name] += float(np.einsum("i,i->", aw, aw))
 
     def _rms(self, col):
         if col is None or not self._n_settled:

@@ -78,9 +78,21 @@ def _cmd_doctor(args):
 
 
 def _cmd_cosim(args):
-    from shockfmu.cosim import cli as cosim_cli
+    import signal
+    import threading
 
-    status = cosim_cli.main(args.rest)
+    # Ctrl-C while the co-simulation stack is imported (about 0.3 s): remembered and
+    # handed on, instead of a KeyboardInterrupt traceback from inside an import.
+    early, old = [], {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, lambda signum, frame: early.append(signum))
+    try:
+        from shockfmu.cosim import cli as cosim_cli
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    status = cosim_cli.main(args.rest, interrupted=early[0] if early else None)
     if args.as_program:
         # Everything is written and closed: end without the interpreter's teardown of the
         # FMUs' modules and numpy/matplotlib (0.1-0.2 s of a 1.5 s command).

@@ -190,3 +190,12 @@ def test_a_shipped_system_whose_fmu_is_not_built_gets_it_built(tmp_path, monkeyp
     assert cli.main(argv) == 0, capsys.readouterr().err
     assert (tmp_path / "fmus" / "rack_pinion.fmu").is_file()
     assert (tmp_path / "o" / "results.csv").is_file()
+
+
+def test_a_signal_before_the_run_runs_nothing(tmp_path, capsys, no_run):
+    import signal
+
+    out = tmp_path / "o"
+    assert cli.main(["--out", str(out), "--no-progress"], interrupted=signal.SIGTERM) == 143
+    assert "interrupted before the run started" in capsys.readouterr().err
+    assert not out.exists()

@@ -315,8 +315,15 @@ class _Interrupts:
         return 128 + self.signum
 
 
-def main(argv=None):
+def main(argv=None, interrupted=None):
     """Run ``shockfmu cosim`` with the arguments ``argv``; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+    interrupted : int, optional
+        A signal (SIGINT, SIGTERM) that arrived before this was called: nothing
+        is run.
 
     Returns
     -------
@@ -327,12 +334,15 @@ def main(argv=None):
     import tempfile
 
     interrupts = _Interrupts().install()
+    interrupts.signum = interrupted
     try:
         try:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # argparse reports and exits; give the status back
             return int(exc.code or 0)
         try:
+            if interrupts.signum is not None:
+                raise ShockFMUError("interrupted before the run started; nothing was written")
             with tempfile.TemporaryDirectory(prefix="shockfmu-cosim-") as workdir:
                 status = _run(args, workdir, interrupts)
         except ShockFMUError as exc:

@@ -50,7 +50,7 @@ from shockfmu.errors import ParameterError
 from shockfmu.physics.unit import Var, check_inputs, check_parameters
 
 from quarter_car.quarter_car import G_N
-from quarter_car.switched import ContactSystem
+from quarter_car.switched import ContactSystem, WorkLimitError
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _LB = 0.45359237  # [kg]
@@ -212,9 +212,12 @@ class FullCar:
         dampers = [(cs[i], S[i]) for i in range(4)]
         self.W = static_tire_loads(p["m_s"], p["a"], p["b"], p["m_u_f"], p["m_u_r"])
         tires = [(3 + i, p["k_t"], p["c_t"], self.W[i]) for i in range(4)]
-        self.sys = ContactSystem(
-            masses=(p["m_s"], p["I_pitch"], p["I_roll"]) + mu,
-            springs=springs, dampers=dampers, absorbers=S, tires=tires, h_max=p["h_max"])
+        try:
+            self.sys = ContactSystem(
+                masses=(p["m_s"], p["I_pitch"], p["I_roll"]) + mu,
+                springs=springs, dampers=dampers, absorbers=S, tires=tires, h_max=p["h_max"])
+        except WorkLimitError as exc:
+            raise ParameterError(str(exc)) from None
         self._h_prev = None
         self.input_index = {v.name: k for k, v in enumerate(self.INPUTS)}
         self.output_index = {v.name: k for k, v in enumerate(self.OUTPUTS)}
@@ -296,24 +299,27 @@ class FullCar:
         switches = 0
         cache = h == self._h_prev
         self._h_prev = h
-        if h <= self.p["h_max"]:
-            # Mode from the would-be tire forces (bit set: in contact).
-            mode = ((W1 + k_t * (r1 - u1) + c_t * (dr1 - du1) >= 0.0)
-                    | (W2 + k_t * (r2 - u2) + c_t * (dr2 - du2) >= 0.0) << 1
-                    | (W3 + k_t * (r3 - u3) + c_t * (dr3 - du3) >= 0.0) << 2
-                    | (W4 + k_t * (r4 - u4) + c_t * (dr4 - du4) >= 0.0) << 3)
-            y1 = sys_.trial(mode, y[:14] + (r1, r2, r3, r4),
-                            (F1, F2, F3, F4, dr1, dr2, dr3, dr4, 1.0), h, cache)
-            mode1 = ((W1 + k_t * (y1[14] - y1[3]) + c_t * (dr1 - y1[10]) >= 0.0)
-                     | (W2 + k_t * (y1[15] - y1[4]) + c_t * (dr2 - y1[11]) >= 0.0) << 1
-                     | (W3 + k_t * (y1[16] - y1[5]) + c_t * (dr3 - y1[12]) >= 0.0) << 2
-                     | (W4 + k_t * (y1[17] - y1[6]) + c_t * (dr4 - y1[13]) >= 0.0) << 3)
-            if mode1 != mode:  # a tire left or met the road: locate it inside the step
+        try:
+            if h <= self.p["h_max"]:
+                # Mode from the would-be tire forces (bit set: in contact).
+                mode = ((W1 + k_t * (r1 - u1) + c_t * (dr1 - du1) >= 0.0)
+                        | (W2 + k_t * (r2 - u2) + c_t * (dr2 - du2) >= 0.0) << 1
+                        | (W3 + k_t * (r3 - u3) + c_t * (dr3 - du3) >= 0.0) << 2
+                        | (W4 + k_t * (r4 - u4) + c_t * (dr4 - du4) >= 0.0) << 3)
+                y1 = sys_.trial(mode, y[:14] + (r1, r2, r3, r4),
+                                (F1, F2, F3, F4, dr1, dr2, dr3, dr4, 1.0), h, cache)
+                mode1 = ((W1 + k_t * (y1[14] - y1[3]) + c_t * (dr1 - y1[10]) >= 0.0)
+                         | (W2 + k_t * (y1[15] - y1[4]) + c_t * (dr2 - y1[11]) >= 0.0) << 1
+                         | (W3 + k_t * (y1[16] - y1[5]) + c_t * (dr3 - y1[12]) >= 0.0) << 2
+                         | (W4 + k_t * (y1[17] - y1[6]) + c_t * (dr4 - y1[13]) >= 0.0) << 3)
+                if mode1 != mode:  # a tire left or met the road: locate it inside the step
+                    y1, switches = sys_.advance(y[:14] + (r1, r2, r3, r4),
+                                                (F1, F2, F3, F4, dr1, dr2, dr3, dr4, 1.0), h)
+            else:
                 y1, switches = sys_.advance(y[:14] + (r1, r2, r3, r4),
                                             (F1, F2, F3, F4, dr1, dr2, dr3, dr4, 1.0), h)
-        else:
-            y1, switches = sys_.advance(y[:14] + (r1, r2, r3, r4),
-                                        (F1, F2, F3, F4, dr1, dr2, dr3, dr4, 1.0), h)
+        except WorkLimitError as exc:
+            return f"at t = {t:.6g} s: {exc}"
         check = sum(y1)
         if check - check != 0.0:  # inf or nan
             return f"non-finite vehicle state at t = {t + h:.6g} s (step h = {h:g} s)"

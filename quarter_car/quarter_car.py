@@ -61,7 +61,7 @@ import math
 from shockfmu.errors import ParameterError
 from shockfmu.physics.unit import Var, check_inputs, check_parameters
 
-from quarter_car.switched import ContactSystem
+from quarter_car.switched import ContactSystem, WorkLimitError
 
 G_N = 9.80665  # standard gravity [m/s^2]
 
@@ -166,14 +166,17 @@ class QuarterCar:
         self.W = (p["m_s"] + p["m_u"]) * G_N
         self._k = (p["k_t"], p["c_t"], self.W, p["h_max"])
         self._o = (p["k_t"], p["c_t"], self.W, p["k_s"], p["c_s"], p["m_s"])
-        self.sys = ContactSystem(
-            masses=(p["m_s"], p["m_u"]),
-            springs=((p["k_s"], (1.0, -1.0)),),
-            dampers=((p["c_s"], (1.0, -1.0)),),
-            absorbers=((1.0, -1.0),),
-            tires=((1, p["k_t"], p["c_t"], self.W),),
-            h_max=p["h_max"],
-        )
+        try:
+            self.sys = ContactSystem(
+                masses=(p["m_s"], p["m_u"]),
+                springs=((p["k_s"], (1.0, -1.0)),),
+                dampers=((p["c_s"], (1.0, -1.0)),),
+                absorbers=((1.0, -1.0),),
+                tires=((1, p["k_t"], p["c_t"], self.W),),
+                h_max=p["h_max"],
+            )
+        except WorkLimitError as exc:
+            raise ParameterError(str(exc)) from None
         self.inputs = [v.start for v in self.INPUTS]
         self.outputs = [0.0] * len(self.OUTPUTS)
         self._h = None  # step of the compiled propagators
@@ -245,20 +248,23 @@ class QuarterCar:
             if h <= h_max and h == self._h_prev:  # the step repeats: compile its propagator
                 self._cache(h)
             self._h_prev = h
-        switches = 0
-        if h == self._h:
-            if W + k_t * (z_r - z_u) + c_t * (dz_r - dz_u) >= 0.0:
-                y1 = self._fc(z_s, z_u, dz_s, dz_u, z_r, F, dz_r, 1.0)
-                if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) < 0.0:
-                    y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
-                                                    (F, dz_r, 1.0), h)
+        try:
+            switches = 0
+            if h == self._h:
+                if W + k_t * (z_r - z_u) + c_t * (dz_r - dz_u) >= 0.0:
+                    y1 = self._fc(z_s, z_u, dz_s, dz_u, z_r, F, dz_r, 1.0)
+                    if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) < 0.0:
+                        y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
+                                                        (F, dz_r, 1.0), h)
+                else:
+                    y1 = self._ff(z_s, z_u, dz_s, dz_u, z_r, F, dz_r, 1.0)
+                    if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) > 0.0:
+                        y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
+                                                        (F, dz_r, 1.0), h)
             else:
-                y1 = self._ff(z_s, z_u, dz_s, dz_u, z_r, F, dz_r, 1.0)
-                if W + k_t * (y1[4] - y1[1]) + c_t * (dz_r - y1[3]) > 0.0:
-                    y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r),
-                                                    (F, dz_r, 1.0), h)
-        else:
-            y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r), (F, dz_r, 1.0), h)
+                y1, switches = self.sys.advance((z_s, z_u, dz_s, dz_u, z_r), (F, dz_r, 1.0), h)
+        except WorkLimitError as exc:
+            return f"at t = {t:.6g} s: {exc}"
         z_s, z_u, dz_s, dz_u, r = y1
         check = z_s + z_u + dz_s + dz_u
         if check - check != 0.0:  # inf or nan

@@ -50,6 +50,14 @@ EVENT_MAX_ITER = 60
 EVENT_TTOL = 1e-7  # relative to the substep: 0.1 ns at 1 ms
 EVENT_GTOL = 1e-9  # relative to the static load of the tire
 MAX_SWITCHES = 8  # per substep; beyond it the step is accepted (grazing contact)
+# Work bounds of one communication step: a step refused beyond them says why, instead of
+# running for hours (h = 1e9 s, h_max = 1e-12 s) or for ever (a mass of 1e-300 kg).
+MAX_SUBSTEPS = 100_000  # substeps of h_max per step (about 1-2 s of Python work)
+MAX_PIECES = 10_000  # Taylor pieces of one exact flow over a substep
+
+
+class WorkLimitError(ValueError):
+    """A step (or a parameter set) that would exceed the work bounds of one step."""
 
 
 def mat_mul(A, B):
@@ -192,6 +200,14 @@ class ContactSystem:
         self._rate = {}
         self._phi = {}
         self._h_last = None
+        # The stiffest mode (every tire in contact) bounds the pieces of any flow over a
+        # substep, which is never longer than h_max: refuse what cannot be stepped.
+        pieces = self.flow_pieces((1 << nw) - 1, h_max)
+        if not pieces <= MAX_PIECES:
+            raise WorkLimitError(
+                f"masses {self.masses} kg with h_max = {h_max:g} s: the fastest mode "
+                f"({self._rate[(1 << nw) - 1]:.3g} 1/s) needs {pieces:.3g} Taylor pieces per "
+                f"substep (at most {MAX_PIECES}); use realistic masses or a shorter h_max")
 
     # --- mode matrices ----------------------------------------------------------
     def rows(self, mode):
@@ -311,13 +327,13 @@ class ContactSystem:
         each piece applies the Taylor polynomial of ``exp(A tau/p)`` by
         Horner's rule, with the degree from :func:`taylor_degree`.
         """
-        self.rows(mode)
+        p = self.flow_pieces(mode, tau)  # builds the mode's rows
         A = self._apply_a[mode]
-        rate = self._rate[mode]
-        x = rate * tau
-        p = 1
-        while x > 0.5 * p:
-            p += 1
+        x = self._rate[mode] * tau
+        if not p <= MAX_PIECES:
+            raise WorkLimitError(f"an exact flow over {tau:g} s needs {p:.3g} Taylor pieces "
+                                 f"(at most {MAX_PIECES})")
+        p = int(p)
         hp = tau / p
         K = taylor_degree(x / p)
         u = tuple(u)
@@ -329,6 +345,17 @@ class ContactSystem:
                 w = [a + c * b for a, b in zip(y, A(*w, *u))]
             y = w
         return y
+
+    def flow_pieces(self, mode, tau):
+        """Pieces :meth:`flow` splits ``tau`` into: the fewest ``p >= 1`` with ``rate tau / p <= 1/2``.
+
+        A float (``inf`` for a non-finite rate), so that a huge count is not built as an int.
+        """
+        self.rows(mode)
+        x = self._rate[mode] * tau
+        if not math.isfinite(x):
+            return math.inf
+        return float(max(1, math.ceil(2.0 * x)))
 
     def advance(self, y, u, h):
         """State after ``h`` with inputs ``u`` held; ``y`` is not modified.
@@ -359,7 +386,13 @@ class ContactSystem:
         if h != self._split[0]:
             n = 1
             if h > self.h_max:
-                n = int(math.ceil(h / self.h_max * (1.0 - 1e-12)))
+                nf = math.ceil(h / self.h_max * (1.0 - 1e-12)) if math.isfinite(h) else math.inf
+                if not nf <= MAX_SUBSTEPS:
+                    raise WorkLimitError(
+                        f"step h = {h:g} s needs {float(nf):.3g} substeps of h_max = "
+                        f"{self.h_max:g} s (at most {MAX_SUBSTEPS} per step): use a shorter "
+                        "communication step or a longer h_max")
+                n = int(nf)
             self._split = (h, n, h / n)
         return self._split[1], self._split[2]
 

@@ -81,6 +81,12 @@ typedef struct {
 #define EVENT_TTOL 1e-7
 #define EVENT_GTOL 1e-9
 #define MAX_SWITCHES 8
+/* work bounds of one step, as quarter_car.switched */
+#define MAX_SUBSTEPS 100000
+#define MAX_PIECES 10000
+/* doStep's current time must be the unit's time to this (relative, floor 1 s): rounding of
+   t0 + k h against a sum of steps stays far below it */
+#define TIME_TOL 1e-9
 
 /* value references: parameters, inputs, outputs in declaration order */
 enum {
@@ -295,7 +301,8 @@ static void flow(const Comp *c, int mode, const double *y, const double *u, doub
                  double *out) {
     double x = c->rate[mode] * tau, hp, v[NAUG], w[NAUG], wn[NY];
     int p = 1, K, piece, k, i;
-    while (x > 0.5 * p) p++;
+    /* the fewest p with x / p <= 1/2; setup() bounds it by MAX_PIECES */
+    if (x > 0.5) p = (int)ceil(2.0 * x);
     hp = tau / p;
     K = taylor_degree(x / p);
     for (i = 0; i < NY; i++) out[i] = y[i];
@@ -380,10 +387,15 @@ static int substep(Comp *c, double *y, const double *u, double h) {
     return switches;
 }
 
+/* Substeps of h (no more than MAX_SUBSTEPS), or -1 beyond the bound. */
 static int advance(Comp *c, double *y, const double *u, double h) {
     int n = 1, k, switches = 0;
     double hs;
-    if (h > c->s.par[VR_H_MAX]) n = (int)ceil(h / c->s.par[VR_H_MAX] * (1.0 - 1e-12));
+    if (h > c->s.par[VR_H_MAX]) {
+        double nf = ceil(h / c->s.par[VR_H_MAX] * (1.0 - 1e-12));
+        if (!(nf <= MAX_SUBSTEPS)) return -1; /* also for inf: never cast to int */
+        n = (int)nf;
+    }
     hs = h / n;
     for (k = 0; k < n; k++) switches += substep(c, y, u, hs);
     return switches;
@@ -427,6 +439,16 @@ static int setup(Comp *c) {
     c->W = (p[VR_M_S] + p[VR_M_U]) * G_N;
     build_rows(c, 0);
     build_rows(c, 1);
+    { /* the contact mode is the stiffest: it bounds the pieces of any flow over a substep */
+        double pieces = ceil(2.0 * c->rate[1] * p[VR_H_MAX]);
+        if (!(pieces <= MAX_PIECES)) {
+            logmsg(c, fmi2Error, "masses [%g, %g] kg with h_max = %g s: the fastest mode "
+                   "(%.3g 1/s) needs %.3g Taylor pieces per substep (at most %d); use "
+                   "realistic masses or a shorter h_max", p[VR_M_S], p[VR_M_U], p[VR_H_MAX],
+                   c->rate[1], pieces, MAX_PIECES);
+            return 0;
+        }
+    }
     c->have_cache = 0;
     c->s.y[0] = p[VR_Z_S0];
     c->s.y[1] = p[VR_Z_U0];
@@ -608,12 +630,25 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h,
         logmsg(c, fmi2Error, "step h = %g s at t = %g s: must be > 0", h, t);
         return fmi2Error;
     }
+    if (!(fabs(t - c->s.t) <= TIME_TOL * fmax(1.0, fabs(c->s.t)))) {
+        logmsg(c, fmi2Error, "fmi2DoStep at t = %.17g s, but the unit is at t = %.17g s: a "
+               "step starts where the last one ended (go back with fmi2SetFMUstate)", t,
+               c->s.t);
+        return fmi2Error;
+    }
     for (i = 0; i < NY - 1; i++) y[i] = c->s.y[i];
     y[4] = c->s.in[0];
     u[0] = c->s.in[2];
     u[1] = c->s.in[1];
     u[2] = 1.0;
     switches = advance(c, y, u, h);
+    if (switches < 0) {
+        logmsg(c, fmi2Error, "at t = %g s: step h = %g s needs %.3g substeps of h_max = %g s "
+               "(at most %d per step): use a shorter communication step or a longer h_max",
+               t, h, ceil(h / c->s.par[VR_H_MAX] * (1.0 - 1e-12)), c->s.par[VR_H_MAX],
+               MAX_SUBSTEPS);
+        return fmi2Error;
+    }
     for (i = 0; i < NY - 1; i++)
         if (!isfinite(y[i])) {
             logmsg(c, fmi2Error, "non-finite vehicle state at t = %g s (step h = %g s)", t + h, h);

@@ -25,19 +25,27 @@ order. The modelDescription is written from the same :func:`layout`.
 
 Lifecycle and errors
 --------------------
-pythonfmu turns any Python exception into ``fmi2Fatal``, so nothing here
-raises into the host:
+pythonfmu turns any Python exception into ``fmi2Fatal`` and a ``do_step``
+that returns ``False`` into ``fmi2Discard``; every other call returns
+``fmi2OK`` whatever the slave does. So nothing here raises into the host,
+and every refusal is logged with status Error (a front that forwards the
+calls can return the worst status logged during a call):
 
-* setters only store values (parameters are checked when the core is built);
+* an input set to NaN, an infinity or a value outside its declared
+  ``min``/``max`` is refused and keeps its previous value, so the
+  feed-through outputs read next are never computed from it;
+* a fixed parameter set after initialisation to a new value is refused; the
+  instance goes on with the value it was initialised with;
 * the core is rebuilt from the parameters at ``exit_initialization_mode``; a
   :class:`~shockfmu.errors.ParameterError` (or any other failure) is logged
   with status Error and every later ``do_step`` returns ``fmi2Discard`` with
   the same message: the instance must be reset or freed;
-* ``do_step`` checks the inputs (``core.check_inputs``) and refuses the step
-  with ``fmi2Discard`` and a log message naming the input, its value and the
-  time; the state is unchanged, so the master may correct the input and
-  repeat the step. A numerical failure reported by ``core.step`` is handled
-  the same way.
+* ``do_step`` refuses a current time that is not where the last step ended
+  (within :data:`TIME_TOL`), checks the inputs (``core.check_inputs``) and
+  refuses the step with ``fmi2Discard`` and a log message naming the input,
+  its value and the time; the state is unchanged, so the master may correct
+  the input and repeat the step. A numerical failure or a step beyond the
+  unit's work bound reported by ``core.step`` is handled the same way.
 
 Feed-through
 ------------
@@ -68,6 +76,8 @@ from shockfmu.errors import ParameterError
 
 #: Version of the FMU state dictionary written by :meth:`UnitSlave._get_fmu_state`.
 STATE_FORMAT = 1
+#: ``do_step``'s current time must be the unit's time to this (relative, floor 1 s).
+TIME_TOL = 1e-9
 
 
 class Variable(NamedTuple):
@@ -227,6 +237,21 @@ class UnitSlave(Fmi2Slave):
         # a unit whose defaults cannot be built gets one at exit_initialization_mode.
         self._build_core()
         self._bind()
+        inf = math.inf
+        # Admissible values per value reference: inputs within their declared range and
+        # finite; everything else passes to its own setter.
+        self._lo = [(-inf if r.min is None else float(r.min)) if r.kind == "input" else -inf
+                    for r in rows]
+        self._hi = [(inf if r.max is None else float(r.max)) if r.kind == "input" else inf
+                    for r in rows]
+        for vr, r in enumerate(rows):
+            if r.kind == "input":  # an infinite value is refused too
+                self._lo[vr] = max(self._lo[vr], -sys.float_info.max)
+                self._hi[vr] = min(self._hi[vr], sys.float_info.max)
+            else:  # NaN must reach the parameter setter: any float passes
+                self._lo[vr], self._hi[vr] = -inf, inf
+        self._start_time = 0.0
+        self._time = None  # communication point the next do_step must start from
         _dedupe_sys_path(self.resources)
 
     # --- variables ------------------------------------------------------------
@@ -287,13 +312,37 @@ class UnitSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         s = self._rset
+        lo, hi = self._lo, self._hi
         if len(vrs) == 1:
-            s[vrs[0]](values[0])
+            vr, value = vrs[0], values[0]
+            if lo[vr] <= value <= hi[vr]:  # False for NaN
+                s[vr](value)
+            else:
+                self._refuse(vr, value)
         else:
             for vr, value in zip(vrs, values):
-                s[vr](value)
+                if lo[vr] <= value <= hi[vr]:
+                    s[vr](value)
+                else:
+                    self._refuse(vr, value)
         if not self._stale:
             self._stale = 1
+
+    def _refuse(self, vr, value):
+        """Refuse an input value outside its declared range (or not finite): keep the old one."""
+        row = self._layout[vr]
+        if row.kind != "input":  # parameters and outputs have their own setter messages
+            self._rset[vr](value)
+            return
+        k = row.index
+        bounds = []
+        if row.min is not None:
+            bounds.append(f">= {row.min!r}")
+        if row.max is not None:
+            bounds.append(f"<= {row.max!r}")
+        rule = "a finite number" + (" " + " and ".join(bounds) if bounds else "")
+        self.log(f"{row.name} = {value!r}: must be {rule}; refused, {row.name} stays "
+                 f"{self._inputs[k]!r}", Fmi2Status.error)
 
     def _refresh(self, vrs):
         """Bring the outputs up to date before they are read (lazy feed-through)."""
@@ -321,10 +370,9 @@ class UnitSlave(Fmi2Slave):
         if self._initialized:
             if _same(value, store[k]):
                 return
-            msg = (f"{row.name} = {value!r}: a fixed parameter cannot be changed after "
-                   f"initialisation (it stays {store[k]!r})")
-            self._problem = msg
-            self.log(msg, Fmi2Status.error)
+            # Refused; the instance goes on with the value it was initialised with.
+            self.log(f"{row.name} = {value!r}: a fixed parameter cannot be changed after "
+                     f"initialisation; refused, it stays {store[k]!r}", Fmi2Status.error)
             return
         store[k] = value
         self._stale = 2
@@ -377,7 +425,7 @@ class UnitSlave(Fmi2Slave):
 
     # --- lifecycle ------------------------------------------------------------
     def setup_experiment(self, start_time=0.0, stop_time=None, tolerance=None):
-        pass
+        self._start_time = float(start_time)
 
     def enter_initialization_mode(self, *args):
         pass
@@ -386,6 +434,7 @@ class UnitSlave(Fmi2Slave):
         msg = self._build_core()
         self._initialized = True
         self._problem = msg
+        self._time = self._start_time
         if msg is None:
             self._evaluate()
             self._stale = 0
@@ -396,10 +445,18 @@ class UnitSlave(Fmi2Slave):
         if self._problem is not None:
             self.log(self._problem, Fmi2Status.error)
             return False
+        t = self._time
+        if not abs(current_time - t) <= TIME_TOL * max(1.0, abs(t)):
+            self.log(f"{self._name}: do_step at t = {current_time!r} s, but the unit is at "
+                     f"t = {t!r} s: a step starts where the last one ended (go back with "
+                     "fmi2SetFMUstate)", Fmi2Status.error)
+            return False
         core = self._core
+        status = Fmi2Status.discard  # an input the master may correct
         try:
             msg = core.check_inputs(current_time)
             if msg is None:
+                status = Fmi2Status.error  # the unit cannot take this step
                 if step_size > 0.0:
                     msg = core.step(current_time, step_size)
                 else:
@@ -412,10 +469,11 @@ class UnitSlave(Fmi2Slave):
             return False
         if msg is None:
             self._stale = 0
+            self._time = current_time + step_size
             if core.outputs is not self._outputs or core.inputs is not self._inputs:
                 self._attach(core)  # the core replaced a list instead of updating it
             return True
-        self.log(msg, Fmi2Status.discard)
+        self.log(msg, status)
         return False
 
     def terminate(self):
@@ -436,6 +494,7 @@ class UnitSlave(Fmi2Slave):
             "initialized": self._initialized,
             "stale": self._stale,
             "problem": self._problem,
+            "time": self._time,
         }
         if core is not None:
             try:
@@ -468,6 +527,7 @@ class UnitSlave(Fmi2Slave):
             self._initialized = state["initialized"]
             self._stale = state["stale"]
             self._problem = state["problem"]
+            self._time = state.get("time", self._time)
         except Exception as exc:
             self._problem = f"{self._name}: cannot restore the FMU state: {type(exc).__name__}: {exc}"
             self.log(self._problem, Fmi2Status.error)

@@ -58,18 +58,21 @@ class Instance:
             self.fmu.freeInstance()
 
 
-@pytest.mark.parametrize("var, value", [("R_load", -2.0), ("R_load", 0.0), ("v", float("nan"))],
-                         ids=["negative_R", "zero_R", "nan_v"])
-def test_bad_input_gives_discard_and_names_variable(var, value, fmus):
+@pytest.mark.parametrize("var, value", [("R_load", -2.0), ("R_load", 0.0), ("v", float("nan")),
+                                        ("R_jounce", -1.0)],
+                         ids=["negative_R", "zero_R", "nan_v", "negative_R_jounce"])
+def test_bad_input_is_refused_and_names_variable(var, value, fmus):
+    # Outside the declared range (R_load > 0, R_jounce >= 0) or not finite: refused at
+    # fmi2SetReal, logged at Error with the variable and the value; the input keeps its
+    # value, so the next step runs on it.
     inst = Instance(fmus["rack_pinion"])
     try:
         inst.set(**{var: value})
-        with pytest.raises(FMICallException) as err:
-            inst.fmu.doStep(0.0, 1e-3)
-        assert err.value.status in (fmi2Discard, fmi2Error)
         shown = "nan" if math.isnan(value) else f"{value:g}"
-        assert any(var in m and shown in m and st in (fmi2Discard, fmi2Error)
+        assert inst.get(var) == [{"v": 0.0, "R_load": 1.0, "R_jounce": 0.0}[var]]  # starts
+        assert any(var in m and shown in m and "refused" in m and st == fmi2Error
                    for st, m in inst.log), inst.log
+        inst.fmu.doStep(0.0, 1e-3)
     finally:
         inst.close()
 

@@ -345,20 +345,23 @@ def _input_cases():
 
 @pytest.mark.parametrize("name, var, value, text", _input_cases(),
                          ids=lambda x: str(x) if not isinstance(x, float) else f"{x:g}")
-def test_inadmissible_input_discards_the_step_and_names_it(extracted, name, var, value, text):
+def test_inadmissible_input_is_refused_where_it_is_set_and_named(extracted, name, var, value,
+                                                                  text):
+    # Refused at fmi2SetReal (logged at Error, naming the variable and the value; pythonfmu
+    # returns fmi2OK from a setter whatever the slave does): the input keeps its value, so
+    # the feed-through outputs read next are not computed from NaN, and the unit goes on.
     unit = unit_class(name)
     with instance(extracted, name) as fmu:
         fmu.init()
         assert fmu.step() == OK
         before = fmu.get(*outputs(unit))
-        fmu.set(**{var: value})
-        assert fmu.step() in (DISCARD, ERROR)  # never Fatal: the instance stays usable
-        (msg,) = fmu.messages()
-        assert var in msg and text in msg
-        # The state is unchanged: with the input corrected the step can be repeated.
         start = next(v.start for v in unit.INPUTS if v.name == var)
-        fmu.set(**{var: start})
-        assert fmu.get(*outputs(unit)) == before
+        fmu.set(**{var: value})
+        (msg,) = fmu.messages(ERROR)
+        assert var in msg and text in msg and "refused" in msg
+        assert fmu.get(var) == [start]
+        after = fmu.get(*outputs(unit))
+        assert after == before and all(math.isfinite(y) for y in after)
         assert fmu.step() == OK
 
 
@@ -388,10 +391,10 @@ def test_fixed_parameter_cannot_change_after_initialisation(extracted):
         fmu.init()
         fmu.set(c_rebound=5000.0)  # the same value: accepted silently
         assert fmu.step() == OK and not fmu.messages()
-        fmu.set(c_rebound=1.0)
+        fmu.set(c_rebound=1.0)  # refused (logged at Error); the instance goes on
         assert fmu.get("c_rebound") == [5000.0]
-        assert fmu.step() in (DISCARD, ERROR)
-        assert any("c_rebound" in m for m in fmu.messages(ERROR))
+        assert any("c_rebound = 1.0" in m and "refused" in m for m in fmu.messages(ERROR))
+        assert fmu.step() == OK
 
 
 def test_a_non_positive_step_is_discarded(extracted):

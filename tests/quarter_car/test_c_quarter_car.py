@@ -90,12 +90,12 @@ def test_c_defaults_equal_the_python_defaults(slave_factory):
     assert s.getReal([s.vr[n] for n in names]) == [v.start for v in QuarterCar.PARAMETERS]
 
 
-def drive_both(slave, car, road, steps, c):
-    """Step the C slave and the Python core on the same road with their own dampers."""
+def drive_both(slave, car, road, steps, c, t0=0.0):
+    """Step the C slave and the Python core on the same road with their own dampers, from ``t0``."""
     out_names = [v.name for v in QuarterCar.OUTPUTS]
     out_vr = [slave.vr[n] for n in out_names]
     in_vr = [slave.vr[n] for n in ("z_r", "dz_r", "F")]
-    t = 0.0
+    t = t0
     rows_c, rows_py = [], []
     y_c = slave.getReal(out_vr)
     for h in steps:
@@ -141,12 +141,13 @@ def test_c_state_roll_back_and_serialization(slave_factory):
     drive_both(slave, car, road, [1e-3] * 50, c=3000.0)
     state = slave.getFMUstate()
     blob = slave.serializeFMUstate(state)
-    first, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0)
+    t0 = 50 * 1e-3  # the unit refuses a step that does not start at its own time
+    first, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0, t0=t0)
     slave.setFMUstate(state)
-    again, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0)
+    again, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0, t0=t0)
     restored = slave.deSerializeFMUstate(blob)
     slave.setFMUstate(restored)
-    third, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0)
+    third, _ = drive_both(slave, car, road, [1e-3] * 100, c=3000.0, t0=t0)
     slave.freeFMUstate(state)
     slave.freeFMUstate(restored)
     assert np.array_equal(first, again)

@@ -291,6 +291,7 @@ class FMUPool:
     def __init__(self):
         self.instances = {}
         self._dirs = {}
+        self._unpacked = 0  # bytes unpacked from FMU files so far
         self._path_before = list(sys.path)
         self.shutdown_errors = []
 
@@ -302,13 +303,20 @@ class FMUPool:
         return False
 
     def _unzip(self, source):
-        from fmpy import extract
+        from shockfmu.errors import SSPError
+        from shockfmu.ssp._archive import MAX_UNPACKED_BYTES, unpack_fmu
 
         key = os.path.realpath(source)
         d = self._dirs.get(key)
         if d is None:
-            d = extract(source, unzipdir=tempfile.mkdtemp(prefix="shockfmu-cosim-"))
+            # Checked member by member and against one size budget for all the FMUs of
+            # the run before anything is written (fmpy's extract has neither).
+            d = tempfile.mkdtemp(prefix="shockfmu-cosim-")
             self._dirs[key] = d
+            try:
+                self._unpacked += unpack_fmu(source, d, MAX_UNPACKED_BYTES - self._unpacked)
+            except SSPError as exc:
+                raise CouplingError(f"cannot unpack the FMU: {exc}") from None
             # A module of the same name imported earlier (by a build, or an FMU
             # freed before) would shadow this FMU's own slave code.
             with contextlib.suppress(OSError):

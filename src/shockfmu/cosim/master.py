@@ -380,16 +380,24 @@ class Master:
                 loop = _Loop(blk.loop, [units[n] for n in blk.loop.units], slots, source_of)
                 self._loops.append(loop)
             self._blocks.append((bunits, loop))
-        # What the adaptive error estimate compares: the connected outputs and every output
-        # that is a function of the units' states alone (no direct feed-through). Not only
-        # the connected ones: a bench rig's x, v are exact whatever the step while the
-        # absorber it drives is not. Not the feed-through ones: an output computed from a
-        # held input's finite difference (an absorber's inertia force) depends on the step
-        # itself, so comparing one step of H with two of H/2 would never converge.
-        stateful = {index[(n, o)] for n in declared for o in out_names[n]
-                    if not ifaces[n].feedthrough.get(o)}
-        self._coupled = sorted(stateful | {index[(c.start_element, c.start_connector)]
-                                           for c in system.connections})
+        # What the adaptive error estimate compares: every output that is a function of
+        # the units' states alone (no direct feed-through), connected or not: a bench rig's
+        # x, v are exact whatever the step while the absorber it drives is not. Not the
+        # feed-through ones, connected or not: such an output jumps with its inputs (an
+        # absorber's force when a clutch engages, the tire force under a road that starts
+        # away from the wheel at t = 0), and a switch that falls at slightly different
+        # times in one step of H and in two of H/2 differs by the whole jump however small
+        # the step; an output computed from a held input's finite difference (an
+        # absorber's inertia force) depends on the step itself. Their error reaches the
+        # states of the units they feed, which are compared.
+        self._coupled = sorted(index[(n, o)] for n in declared for o in out_names[n]
+                               if not ifaces[n].feedthrough.get(o))
+        # Compared outputs of one unit of measure share a scale: a quantity that starts at
+        # zero (a wheel at rest on a road that does not) has no magnitude of its own yet.
+        unit_of = [ifaces[self._owner[J]].unit_of(self._names[J].split(".", 1)[1])
+                   for J in self._coupled]
+        self._scale_groups = [np.array([k for k, w in enumerate(unit_of) if w == u])
+                              for u in unit_of]
         bonds = find_bonds(system, ifaces)
         self.ledger = EnergyLedger(bonds, units, index) if bonds else None
         if self.ledger is not None:
@@ -1128,6 +1136,16 @@ class Master:
         bar.update(t_end)
         return times, rows, n + extra, 0
 
+    def _doubling_error(self, yc, yf, scale):
+        """Largest ``|yf - yc| / (atol + tol s)`` over the compared outputs.
+
+        ``s`` of an output is the largest magnitude reached so far (this step
+        included) by any compared output with the same unit.
+        """
+        s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
+        s = np.array([s[g].max() for g in self._scale_groups])
+        return float(np.max(np.abs(yf - yc) / (self.atol + self.tol * s)))
+
     def _run_adaptive(self, t0, t_end, bar):
         self._noset = 0
         q = 1 if self.extrapolation == 0 else 2
@@ -1169,9 +1187,7 @@ class Master:
                         e2 = self.ledger.step(0.5 * H)
                     yf = np.array([big[J] for J in coupled])
                     if len(coupled):
-                        s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
-                        err = float(np.max(np.abs(yf - yc) / (self.atol + self.tol * s))) \
-                            / richardson
+                        err = self._doubling_error(yc, yf, scale) / richardson
                     energy = [(a1 + a2, v1 + v2) for (a1, v1), (a2, v2) in zip(e1, e2)] \
                         if self.ledger is not None else []
                 else:

@@ -244,7 +244,12 @@ class UnitSlave(Fmi2Slave):
                     for r in rows]
         self._hi = [(inf if r.max is None else float(r.max)) if r.kind == "input" else inf
                     for r in rows]
+        self._strict = [r.kind == "input" and bool(getattr(unit.INPUTS[r.index], "strict_min",
+                                                             False)) and r.min is not None
+                        for r in rows]
         for vr, r in enumerate(rows):
+            if self._strict[vr]:  # min itself is excluded
+                self._lo[vr] = math.nextafter(self._lo[vr], inf)
             if r.kind == "input":  # an infinite value is refused too
                 self._lo[vr] = max(self._lo[vr], -sys.float_info.max)
                 self._hi[vr] = min(self._hi[vr], sys.float_info.max)
@@ -337,7 +342,7 @@ class UnitSlave(Fmi2Slave):
         k = row.index
         bounds = []
         if row.min is not None:
-            bounds.append(f">= {row.min!r}")
+            bounds.append(f"{'>' if self._strict[vr] else '>='} {row.min!r}")
         if row.max is not None:
             bounds.append(f"<= {row.max!r}")
         rule = "a finite number" + (" " + " and ".join(bounds) if bounds else "")

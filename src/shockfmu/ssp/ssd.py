@@ -656,7 +656,7 @@ def read_ssp(path, extract_dir, ssd_name="SystemStructure.ssd"):
     """
     from shockfmu.ssp._archive import unpack_ssp
 
-    unpack_ssp(path, extract_dir)
+    unpack_ssp(path, extract_dir, ssd_name)
     ssd = Path(extract_dir) / ssd_name
     if not ssd.is_file():
         raise SSPError([Problem(str(path), None, f"no {ssd_name} in the archive")])

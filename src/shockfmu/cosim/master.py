@@ -30,7 +30,12 @@ One macro step ``t_k -> t_k + h``
    back with ``fmi2GetFMUstate``/``fmi2SetFMUstate``) or the *energy residual*
    of the force-velocity power bonds (``|int F v_used - int F_used v|``, see
    :mod:`shockfmu.cosim.ledger`), or both.  A rejected step is rolled back and
-   repeated with a smaller ``H``.
+   repeated with a smaller ``H``.  Step doubling compares the outputs without
+   direct feed-through (the units' states), each against the largest magnitude
+   reached so far by the compared outputs of its unit of measure: a
+   feed-through output jumps with its inputs (a force at a clutch engagement,
+   a tire force under a road that starts away from the wheel), and such a jump
+   is no step error; its effect reaches the states of the units it feeds.
 4. **Implicit coupling** (``coupling="implicit"``, fixed steps): every unit
    is stepped from its state at ``t_k`` with its inputs held at their values
    at ``t_{k+1}``, which the master finds by Newton iteration on

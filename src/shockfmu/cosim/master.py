@@ -1164,6 +1164,7 @@ class Master:
                                 "this system has none")
         coupled = self._coupled
         scale = np.zeros(len(coupled))
+        pscale = [0.0] * (len(self.ledger.bonds) if self.ledger is not None else 0)
         big = self._big
         times, rows = [t0], [self._big_np.copy()]
         t, h = t0, self.step
@@ -1200,8 +1201,13 @@ class Master:
                     energy = self.ledger.step(H) if self.ledger is not None else []
                     yf = np.array([big[J] for J in coupled])
                 if use_energy:
-                    for ea, ev in energy:
-                        e = abs(ea - ev) / (self.energy_atol + self.tol * max(abs(ea), abs(ev)))
+                    # Each bond's residual against the energy the bond carries in this step
+                    # at the largest power seen so far: a bond near a reversal or a clutch
+                    # release carries almost none, and a residual measured against that
+                    # made the steps collapse (621,807 for 2 s of the MMR quarter car).
+                    for k, (ea, ev) in enumerate(energy):
+                        p_big = max(pscale[k], abs(ea) / H, abs(ev) / H)
+                        e = abs(ea - ev) / (self.energy_atol + self.tol * p_big * H)
                         err = max(err, e)
                 if not math.isfinite(err):
                     err = math.inf
@@ -1214,6 +1220,8 @@ class Master:
                 failure, err = exc, math.inf
             if err <= 1.0:
                 self._free_saved(saved)
+                for k, (ea, ev) in enumerate(energy):
+                    pscale[k] = max(pscale[k], abs(ea) / H, abs(ev) / H)
                 t = t + H
                 if mid is not None:
                     times.append(t - 0.5 * H)

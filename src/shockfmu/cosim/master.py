@@ -1201,10 +1201,10 @@ class Master:
                     energy = self.ledger.step(H) if self.ledger is not None else []
                     yf = np.array([big[J] for J in coupled])
                 if use_energy:
-                    # Each bond's residual against the energy the bond carries in this step
-                    # at the largest power seen so far: a bond near a reversal or a clutch
-                    # release carries almost none, and a residual measured against that
-                    # made the steps collapse (621,807 for 2 s of the MMR quarter car).
+                    # Each bond's residual against the energy the bond would carry in this
+                    # step at the largest power seen so far: near a reversal or a clutch
+                    # release it carries almost none, and a residual measured against that
+                    # shrinks the steps there for nothing.
                     for k, (ea, ev) in enumerate(energy):
                         p_big = max(pscale[k], abs(ea) / H, abs(ev) / H)
                         e = abs(ea - ev) / (self.energy_atol + self.tol * p_big * H)

@@ -347,7 +347,7 @@ class ContactSystem:
         return y
 
     def flow_pieces(self, mode, tau):
-        """Pieces :meth:`flow` splits ``tau`` into: the fewest ``p >= 1`` with ``rate tau / p <= 1/2``.
+        """Pieces :meth:`flow` splits ``tau`` into: fewest ``p >= 1`` with ``rate tau / p <= 1/2``.
 
         A float (``inf`` for a non-finite rate), so that a huge count is not built as an int.
         """

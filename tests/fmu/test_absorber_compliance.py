@@ -64,7 +64,7 @@ class Instance:
 def test_bad_input_is_refused_and_names_variable(var, value, fmus):
     # Outside the declared range (R_load > 0, R_jounce >= 0) or not finite: refused at
     # fmi2SetReal, logged at Error with the variable and the value; the input keeps its
-    # value, so the next step runs on it.
+    # value, and the next step is refused until the input is set again.
     inst = Instance(fmus["rack_pinion"])
     try:
         inst.set(**{var: value})
@@ -72,7 +72,9 @@ def test_bad_input_is_refused_and_names_variable(var, value, fmus):
         assert inst.get(var) == [{"v": 0.0, "R_load": 1.0, "R_jounce": 0.0}[var]]  # starts
         assert any(var in m and shown in m and "refused" in m and st == fmi2Error
                    for st, m in inst.log), inst.log
-        inst.fmu.doStep(0.0, 1e-3)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(0.0, 1e-3)
+        assert err.value.status == fmi2Discard
     finally:
         inst.close()
 

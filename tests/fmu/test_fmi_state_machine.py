@@ -120,9 +120,10 @@ def test_nan_input_is_refused_and_outputs_stay_finite(unit):
     mark = len(u.messages())
     st = u.set(**{ins[0]: math.nan})
     assert refused(u, unit.c, st, mark, [ins[0], "nan"])
-    if st == OK:  # refused and kept: the outputs are those of the old value
-        st1, after = u.get(*outs)
-        assert st1 == OK and after == before and all(math.isfinite(y) for y in after)
+    st1, after = u.get(*outs)  # refused and kept: the outputs are those of the old value
+    assert st1 == OK and after == before and all(math.isfinite(y) for y in after)
+    # The C unit said fmi2Error at the set; a pythonfmu unit refuses the next step.
+    assert u.step(T0 + H, H) == (OK if unit.c else DISCARD)
 
 
 def test_parameter_outside_its_range_fails_initialisation(unit):

@@ -349,7 +349,8 @@ def test_inadmissible_input_is_refused_where_it_is_set_and_named(extracted, name
                                                                   text):
     # Refused at fmi2SetReal (logged at Error, naming the variable and the value; pythonfmu
     # returns fmi2OK from a setter whatever the slave does): the input keeps its value, so
-    # the feed-through outputs read next are not computed from NaN, and the unit goes on.
+    # the feed-through outputs read next are not computed from NaN; the next step is
+    # refused (the host learns of it) until the input is set again to a valid value.
     unit = unit_class(name)
     with instance(extracted, name) as fmu:
         fmu.init()
@@ -362,6 +363,9 @@ def test_inadmissible_input_is_refused_where_it_is_set_and_named(extracted, name
         assert fmu.get(var) == [start]
         after = fmu.get(*outputs(unit))
         assert after == before and all(math.isfinite(y) for y in after)
+        assert fmu.step() == DISCARD
+        assert var in fmu.messages(DISCARD)[-1]
+        fmu.set(**{var: start})
         assert fmu.step() == OK
 
 

@@ -33,7 +33,9 @@ calls can return the worst status logged during a call):
 
 * an input set to NaN, an infinity or a value outside its declared
   ``min``/``max`` is refused and keeps its previous value, so the
-  feed-through outputs read next are never computed from it;
+  feed-through outputs read next are never computed from it; the next
+  ``do_step`` is refused (fmi2Discard, naming it) unless the input is set
+  again to a valid value;
 * a fixed parameter set after initialisation to a new value is refused; the
   instance goes on with the value it was initialised with;
 * the core is rebuilt from the parameters at ``exit_initialization_mode``; a
@@ -257,6 +259,7 @@ class UnitSlave(Fmi2Slave):
                 self._lo[vr], self._hi[vr] = -inf, inf
         self._start_time = 0.0
         self._time = None  # communication point the next do_step must start from
+        self._refused = {}  # value reference -> message: inputs refused since their last valid set
         _dedupe_sys_path(self.resources)
 
     # --- variables ------------------------------------------------------------
@@ -318,16 +321,21 @@ class UnitSlave(Fmi2Slave):
     def set_real(self, vrs, values):
         s = self._rset
         lo, hi = self._lo, self._hi
+        refused = self._refused
         if len(vrs) == 1:
             vr, value = vrs[0], values[0]
             if lo[vr] <= value <= hi[vr]:  # False for NaN
                 s[vr](value)
+                if refused:
+                    refused.pop(vr, None)
             else:
                 self._refuse(vr, value)
         else:
             for vr, value in zip(vrs, values):
                 if lo[vr] <= value <= hi[vr]:
                     s[vr](value)
+                    if refused:
+                        refused.pop(vr, None)
                 else:
                     self._refuse(vr, value)
         if not self._stale:
@@ -346,8 +354,12 @@ class UnitSlave(Fmi2Slave):
         if row.max is not None:
             bounds.append(f"<= {row.max!r}")
         rule = "a finite number" + (" " + " and ".join(bounds) if bounds else "")
-        self.log(f"{row.name} = {value!r}: must be {rule}; refused, {row.name} stays "
-                 f"{self._inputs[k]!r}", Fmi2Status.error)
+        msg = f"{row.name} = {value!r}: must be {rule}; refused, {row.name} stays " \
+              f"{self._inputs[k]!r}"
+        self.log(msg, Fmi2Status.error)
+        # pythonfmu returns fmi2OK from the setter: the next do_step is refused with the
+        # message, so that a host learns of it, unless the input is set again validly.
+        self._refused[vr] = f"{self._name}: {msg} (set at t = {self._time!r} s)"
 
     def _refresh(self, vrs):
         """Bring the outputs up to date before they are read (lazy feed-through)."""
@@ -450,6 +462,10 @@ class UnitSlave(Fmi2Slave):
         if self._problem is not None:
             self.log(self._problem, Fmi2Status.error)
             return False
+        if self._refused:
+            for msg in self._refused.values():
+                self.log(msg, Fmi2Status.discard)
+            return False
         t = self._time
         if not abs(current_time - t) <= TIME_TOL * max(1.0, abs(t)):
             self.log(f"{self._name}: do_step at t = {current_time!r} s, but the unit is at "
@@ -500,6 +516,7 @@ class UnitSlave(Fmi2Slave):
             "stale": self._stale,
             "problem": self._problem,
             "time": self._time,
+            "refused": [[vr, msg] for vr, msg in self._refused.items()],
         }
         if core is not None:
             try:
@@ -533,6 +550,7 @@ class UnitSlave(Fmi2Slave):
             self._stale = state["stale"]
             self._problem = state["problem"]
             self._time = state.get("time", self._time)
+            self._refused = {int(vr): msg for vr, msg in state.get("refused", ())}
         except Exception as exc:
             self._problem = f"{self._name}: cannot restore the FMU state: {type(exc).__name__}: {exc}"
             self.log(self._problem, Fmi2Status.error)

@@ -30,7 +30,12 @@ One macro step ``t_k -> t_k + h``
    back with ``fmi2GetFMUstate``/``fmi2SetFMUstate``) or the *energy residual*
    of the force-velocity power bonds (``|int F v_used - int F_used v|``, see
    :mod:`shockfmu.cosim.ledger`), or both.  A rejected step is rolled back and
-   repeated with a smaller ``H``.
+   repeated with a smaller ``H``.  Step doubling compares the outputs without
+   direct feed-through (the units' states), each against the largest magnitude
+   reached so far by the compared outputs of its unit of measure: a
+   feed-through output jumps with its inputs (a force at a clutch engagement,
+   a tire force under a road that starts away from the wheel), and such a jump
+   is no step error; its effect reaches the states of the units it feeds.
 4. **Implicit coupling** (``coupling="implicit"``, fixed steps): every unit
    is stepped from its state at ``t_k`` with its inputs held at their values
    at ``t_{k+1}``, which the master finds by Newton iteration on
@@ -390,16 +395,24 @@ class Master:
                 loop = _Loop(blk.loop, [units[n] for n in blk.loop.units], slots, source_of)
                 self._loops.append(loop)
             self._blocks.append((bunits, loop))
-        # What the adaptive error estimate compares: the connected outputs and every output
-        # that is a function of the units' states alone (no direct feed-through). Not only
-        # the connected ones: a bench rig's x, v are exact whatever the step while the
-        # absorber it drives is not. Not the feed-through ones: an output computed from a
-        # held input's finite difference (an absorber's inertia force) depends on the step
-        # itself, so comparing one step of H with two of H/2 would never converge.
-        stateful = {index[(n, o)] for n in declared for o in out_names[n]
-                    if not ifaces[n].feedthrough.get(o)}
-        self._coupled = sorted(stateful | {index[(c.start_element, c.start_connector)]
-                                           for c in system.connections})
+        # What the adaptive error estimate compares: every output that is a function of
+        # the units' states alone (no direct feed-through), connected or not: a bench rig's
+        # x, v are exact whatever the step while the absorber it drives is not. Not the
+        # feed-through ones, connected or not: such an output jumps with its inputs (an
+        # absorber's force when a clutch engages, the tire force under a road that starts
+        # away from the wheel at t = 0), and a switch that falls at slightly different
+        # times in one step of H and in two of H/2 differs by the whole jump however small
+        # the step; an output computed from a held input's finite difference (an
+        # absorber's inertia force) depends on the step itself. Their error reaches the
+        # states of the units they feed, which are compared.
+        self._coupled = sorted(index[(n, o)] for n in declared for o in out_names[n]
+                               if not ifaces[n].feedthrough.get(o))
+        # Compared outputs of one unit of measure share a scale: a quantity that starts at
+        # zero (a wheel at rest on a road that does not) has no magnitude of its own yet.
+        unit_of = [ifaces[self._owner[J]].unit_of(self._names[J].split(".", 1)[1])
+                   for J in self._coupled]
+        self._scale_groups = [np.array([k for k, w in enumerate(unit_of) if w == u])
+                              for u in unit_of]
         bonds = find_bonds(system, ifaces)
         self.ledger = EnergyLedger(bonds, units, index) if bonds else None
         if self.ledger is not None:
@@ -1190,6 +1203,16 @@ class Master:
         bar.update(t0 + done * h if done <= n else t_end)
         return done, 0
 
+    def _doubling_error(self, yc, yf, scale):
+        """Largest ``|yf - yc| / (atol + tol s)`` over the compared outputs.
+
+        ``s`` of an output is the largest magnitude reached so far (this step
+        included) by any compared output with the same unit.
+        """
+        s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
+        s = np.array([s[g].max() for g in self._scale_groups])
+        return float(np.max(np.abs(yf - yc) / (self.atol + self.tol * s)))
+
     def _run_adaptive(self, t0, t_end, bar):
         self._noset = 0
         q = 1 if self.extrapolation == 0 else 2
@@ -1203,6 +1226,7 @@ class Master:
                                 "this system has none")
         coupled = self._coupled
         scale = np.zeros(len(coupled))
+        pscale = [0.0] * (len(self.ledger.bonds) if self.ledger is not None else 0)
         big = self._big
         stop = self._stop
         t, h = t0, self.step
@@ -1234,9 +1258,7 @@ class Master:
                         e2 = self.ledger.step(0.5 * H)
                     yf = np.array([big[J] for J in coupled])
                     if len(coupled):
-                        s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
-                        err = float(np.max(np.abs(yf - yc) / (self.atol + self.tol * s))) \
-                            / richardson
+                        err = self._doubling_error(yc, yf, scale) / richardson
                     energy = [(a1 + a2, v1 + v2) for (a1, v1), (a2, v2) in zip(e1, e2)] \
                         if self.ledger is not None else []
                 else:
@@ -1244,8 +1266,13 @@ class Master:
                     energy = self.ledger.step(H) if self.ledger is not None else []
                     yf = np.array([big[J] for J in coupled])
                 if use_energy:
-                    for ea, ev in energy:
-                        e = abs(ea - ev) / (self.energy_atol + self.tol * max(abs(ea), abs(ev)))
+                    # Each bond's residual against the energy the bond would carry in this
+                    # step at the largest power seen so far: near a reversal or a clutch
+                    # release it carries almost none, and a residual measured against that
+                    # shrinks the steps there for nothing.
+                    for k, (ea, ev) in enumerate(energy):
+                        p_big = max(pscale[k], abs(ea) / H, abs(ev) / H)
+                        e = abs(ea - ev) / (self.energy_atol + self.tol * p_big * H)
                         err = max(err, e)
                 if not math.isfinite(err):
                     err = math.inf
@@ -1258,6 +1285,8 @@ class Master:
                 failure, err = exc, math.inf
             if err <= 1.0:
                 self._free_saved(saved)
+                for k, (ea, ev) in enumerate(energy):
+                    pscale[k] = max(pscale[k], abs(ea) / H, abs(ev) / H)
                 t = t + H
                 if mid is not None:
                     self._record(t - 0.5 * H, mid)

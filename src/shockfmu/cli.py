@@ -74,17 +74,13 @@ def _pack_shipped_systems(fmu_dir, force):
 
 
 def _cmd_pack(args):
-    from shockfmu.cosim.cli import _ensure_fmus
+    from shockfmu.cosim.cli import _prebuild
     from shockfmu.ssp.pack import pack_system
-    from shockfmu.ssp.ssd import read_ssd
 
     system = args.system
     if Path(system).suffix.lower() != ".ssd":
         raise ShockFMUError(f"shockfmu pack {system}: expected a system description (.ssd)")
-    try:
-        _ensure_fmus(read_ssd(system))  # registry FMUs it names in fmus/: built if stale
-    except ShockFMUError:
-        pass  # pack_system reports every problem of the file
+    _prebuild(system)  # the project's FMUs it names in fmus/: built if stale
     out = pack_system(system, args.output)
     print(f"packed: {system} -> {out}")
     return 0

@@ -9,7 +9,7 @@ import math
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2Error
+from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2Error, fmi2OK
 
 from shockfmu.fmu.build import ensure_built
 from shockfmu.fmu.callbacks import logging_callbacks
@@ -43,7 +43,11 @@ class Instance:
         self.fmu.enterInitializationMode()
         for k, v in (params or {}).items():
             self.fmu.setReal([self.vr[k]], [v])
-        self.fmu.exitInitializationMode()
+        try:
+            self.fmu.exitInitializationMode()
+            self.init_status = fmi2OK
+        except FMICallException as exc:
+            self.init_status = exc.status
 
     def set(self, **vals):
         self.fmu.setReal([self.vr[k] for k in vals], list(vals.values()))
@@ -67,7 +71,9 @@ def test_bad_input_is_refused_and_names_variable(var, value, fmus):
     # value, and the next step is refused until the input is set again.
     inst = Instance(fmus["rack_pinion"])
     try:
-        inst.set(**{var: value})
+        with pytest.raises(FMICallException) as err:
+            inst.set(**{var: value})
+        assert err.value.status == fmi2Error
         shown = "nan" if math.isnan(value) else f"{value:g}"
         assert inst.get(var) == [{"v": 0.0, "R_load": 1.0, "R_jounce": 0.0}[var]]  # starts
         assert any(var in m and shown in m and "refused" in m and st == fmi2Error
@@ -87,11 +93,11 @@ def test_bad_parameter_refused_with_message(params, text, fmus):
     # The design of ch. 5.2.1 with the sliding friction 0.2 locks (tan(theta) = 0.073).
     inst = Instance(fmus["ball_screw_mmr"], params=params)
     try:
+        assert inst.init_status == fmi2Error  # refused where the core is built
+        assert any(text in m for _, m in inst.log), inst.log
         with pytest.raises(FMICallException) as err:
-            inst.set(v=0.1)
             inst.fmu.doStep(0.0, 1e-3)
         assert err.value.status in (fmi2Discard, fmi2Error)
-        assert any(text in m for _, m in inst.log), inst.log
     finally:
         inst.close()
     # Outside the dead zone it runs and harvests.

@@ -60,12 +60,17 @@ def unit(request, fmus, tmp_path):
 
 
 def refused(u, c_unit, status, mark, words):
-    """The call refused: fmi2Error (C), else the pythonfmu status with an Error logged."""
+    """The call refused: fmi2Error (a refused step of a pythonfmu unit: fmi2Discard), logged.
+
+    pythonfmu's library returns fmi2OK from setters and initialisation and fmi2Discard
+    from a refused step whatever the slave does; the FMU's C front returns the worst
+    status the call logged, so the Python units refuse as the C units do.
+    """
     new = [m for m in u.messages(ERROR)[mark:]]
     assert any(all(w in m for w in words) for m in new), (words, u.log)
     if c_unit:
         return status == ERROR
-    return status in (OK, DISCARD, ERROR)
+    return status in (DISCARD, ERROR)
 
 
 def first_parameter(u):

@@ -69,17 +69,27 @@ class Instance:
         self.logs.append((status, message))
 
     def set(self, **values):
+        """``fmi2SetReal``; returns the FMI status instead of raising."""
         names = list(values)
-        self.fmu.setReal([self.vr[n] for n in names], [float(values[n]) for n in names])
+        try:
+            self.fmu.setReal([self.vr[n] for n in names], [float(values[n]) for n in names])
+        except FMICallException as exc:
+            return exc.status
+        return OK
 
     def get(self, *names):
         return self.fmu.getReal([self.vr[n] for n in names])
 
     def init(self, **parameters):
+        """Set up and initialise; returns the worst FMI status instead of raising."""
         self.fmu.setupExperiment(startTime=0.0)
-        self.set(**parameters)
+        st = self.set(**parameters)
         self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
+        try:
+            self.fmu.exitInitializationMode()
+        except FMICallException as exc:
+            return max(st, exc.status)
+        return st
 
     def step(self, h=H):
         """``do_step``; returns the FMI status instead of raising."""
@@ -347,8 +357,8 @@ def _input_cases():
                          ids=lambda x: str(x) if not isinstance(x, float) else f"{x:g}")
 def test_inadmissible_input_is_refused_where_it_is_set_and_named(extracted, name, var, value,
                                                                   text):
-    # Refused at fmi2SetReal (logged at Error, naming the variable and the value; pythonfmu
-    # returns fmi2OK from a setter whatever the slave does): the input keeps its value, so
+    # Refused at fmi2SetReal with fmi2Error, logged naming the variable and the value (the
+    # FMU's front returns the status pythonfmu's library leaves at OK): the input keeps its value, so
     # the feed-through outputs read next are not computed from NaN; the next step is
     # refused (the host learns of it) until the input is set again to a valid value.
     unit = unit_class(name)
@@ -357,7 +367,7 @@ def test_inadmissible_input_is_refused_where_it_is_set_and_named(extracted, name
         assert fmu.step() == OK
         before = fmu.get(*outputs(unit))
         start = next(v.start for v in unit.INPUTS if v.name == var)
-        fmu.set(**{var: value})
+        assert fmu.set(**{var: value}) == ERROR
         (msg,) = fmu.messages(ERROR)
         assert var in msg and text in msg and "refused" in msg
         assert fmu.get(var) == [start]
@@ -382,7 +392,8 @@ def _parameter_cases():
                          ids=lambda x: str(x) if not isinstance(x, float) else f"{x:g}")
 def test_inadmissible_parameter_is_an_error_that_names_it(extracted, name, par, value, text):
     with instance(extracted, name) as fmu:
-        fmu.init(**{par: value})  # setters never fail; the core is built here
+        # Parameters are checked where the core is built: fmi2ExitInitializationMode.
+        assert fmu.init(**{par: value}) == ERROR
         errors = fmu.messages(ERROR)
         assert len(errors) == 1 and par in errors[0] and text in errors[0]
         for _ in range(2):  # refused every time, with the same message
@@ -395,7 +406,7 @@ def test_fixed_parameter_cannot_change_after_initialisation(extracted):
         fmu.init()
         fmu.set(c_rebound=5000.0)  # the same value: accepted silently
         assert fmu.step() == OK and not fmu.messages()
-        fmu.set(c_rebound=1.0)  # refused (logged at Error); the instance goes on
+        assert fmu.set(c_rebound=1.0) == ERROR  # refused; the instance goes on
         assert fmu.get("c_rebound") == [5000.0]
         assert any("c_rebound = 1.0" in m and "refused" in m for m in fmu.messages(ERROR))
         assert fmu.step() == OK

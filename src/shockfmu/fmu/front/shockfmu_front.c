@@ -425,6 +425,41 @@ EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
 typedef fmi2Component (*InstantiateF)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                       const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
 
+/* One instance: pythonfmu's component, with the host's logger seen through ours.
+ *
+ * pythonfmu's library reports a refusal of the Python slave (an input out of range,
+ * a fixed parameter after initialisation, parameters that do not build the model at
+ * fmi2ExitInitializationMode) only as a message logged at fmi2Error, and returns
+ * fmi2OK from the call. The front remembers the worst status logged during each call
+ * and returns it when the call itself said fmi2OK or fmi2Warning (at most fmi2Error),
+ * so the host sees the status FMI 2.0 asks for, as from the C units. A call that
+ * returned fmi2Discard, fmi2Error or fmi2Fatal keeps its own status. */
+typedef struct {
+    fmi2Component inner;        /* pythonfmu's instance */
+    fmi2CallbackFunctions host; /* the host's callbacks (a copy) */
+    fmi2CallbackFunctions ours; /* what pythonfmu gets: our logger, this as environment */
+    int worst;                  /* worst status logged during the current call */
+} Instance;
+
+/* pythonfmu passes the message already formatted, as the format with no arguments;
+ * it goes on to the host the same way. */
+static void front_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                         fmi2String category, fmi2String message, ...)
+{
+    Instance *w = env;
+    if ((int)status > w->worst)
+        w->worst = (int)status;
+    if (w->host.logger != NULL)
+        w->host.logger(w->host.componentEnvironment, name, status, category, message);
+}
+
+static fmi2Status promote(fmi2Status st, int worst)
+{
+    if ((st == fmi2OK || st == fmi2Warning) && worst > (int)st)
+        return worst >= (int)fmi2Error ? fmi2Error : (fmi2Status)worst;
+    return st;
+}
+
 EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
                                      fmi2String fmuGUID, fmi2String fmuResourceLocation,
                                      const fmi2CallbackFunctions *functions,
@@ -460,9 +495,24 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
         return NULL;
     }
     ensure_thread_state();
-    return ((InstantiateF)inner.fmi2Instantiate)(instanceName, fmuType, fmuGUID,
-                                                 fmuResourceLocation, functions, visible,
-                                                 loggingOn);
+    Instance *w = calloc(1, sizeof *w);
+    if (w == NULL) {
+        log_error(functions, instanceName, "out of memory");
+        return NULL;
+    }
+    if (functions != NULL)
+        w->host = *functions;
+    w->ours = w->host;
+    w->ours.logger = front_logger;
+    w->ours.componentEnvironment = w;
+    w->inner = ((InstantiateF)inner.fmi2Instantiate)(instanceName, fmuType, fmuGUID,
+                                                     fmuResourceLocation, &w->ours, visible,
+                                                     loggingOn);
+    if (w->inner == NULL) {
+        free(w);
+        return NULL;
+    }
+    return w;
 }
 
 EXPORT void fmi2FreeInstance(fmi2Component c)
@@ -470,15 +520,24 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     if (c == NULL || g_inner == NULL)
         return;
     ensure_thread_state();
-    ((void (*)(fmi2Component))inner.fmi2FreeInstance)(c);
+    Instance *w = c;
+    ((void (*)(fmi2Component))inner.fmi2FreeInstance)(w->inner);
+    free(w);
 }
 
-/* Every other function: make sure of the thread state, then forward. */
+/* Every other function: make sure of the thread state, then forward to pythonfmu's
+ * instance, and return the worst of the call's status and what it logged. */
 #define FORWARD(ret, name, params, args)                                                  \
     EXPORT ret name params                                                                \
     {                                                                                     \
+        if (c == NULL)                                                                    \
+            return fmi2Error;                                                             \
         ensure_thread_state();                                                            \
-        return ((ret(*) params)inner.name) args;                                          \
+        Instance *w = c;                                                                  \
+        c = w->inner;                                                                     \
+        w->worst = fmi2OK;                                                                \
+        ret st = ((ret(*) params)inner.name) args;                                        \
+        return promote(st, w->worst);                                                     \
     }
 
 FORWARD(fmi2Status, fmi2SetDebugLogging,

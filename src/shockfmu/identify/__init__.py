@@ -20,7 +20,10 @@ Examples
 import numpy as np
 
 from shockfmu.errors import DataError
+from shockfmu.identify import calibrate as _cal
 from shockfmu.identify.data import load
+from shockfmu.identify.fit import train_masks
+from shockfmu.identify.noise import floors
 from shockfmu.identify.fit import evaluate as _evaluate, fit as _fit
 from shockfmu.identify.models import Context, Model
 from shockfmu.identify.rank import baseline_model, extend, rank
@@ -81,9 +84,50 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     else:
         ext_full = base_full
         ext_eval = base_eval
+    calib = calibrate_core(variant, records, meta, base_eval, ext_eval, effects)
     rep = Report(variant=variant, records=records, ctx=ctx, base_eval=base_eval,
                  base_full=base_full, ranked=ranked, effects=effects, ext_eval=ext_eval,
-                 ext_full=ext_full)
+                 ext_full=ext_full, calib=calib)
     if out is not None:
         rep.write(out)
     return rep
+
+
+def calibrate_core(variant, records, meta, base_eval, ext_eval, effects):
+    """The baseline and the extended model as FMU parameter sets, refined with the core.
+
+    Returns
+    -------
+    dict
+        ``noise`` (:func:`~shockfmu.identify.noise.floors`), ``default``,
+        ``baseline`` and ``extended``, each with ``params``, ``inputs``,
+        ``preds`` (per record) and held-out ``metrics``; ``masks`` (training).
+    """
+    masks = train_masks(records)
+    held = [~m for m in masks]
+    nz = floors(records)
+    weights = {}
+    for ch, key, sig in (("F", "force_std", "force"), ("V", "voltage_std", "voltage")):
+        ys = [getattr(r, sig) for r in records]
+        if any(y is None for y in ys):
+            continue
+        rms = float(np.sqrt(np.mean(np.concatenate(ys) ** 2))) or 1.0
+        # the noise floor, but never below 0.3 % of RMS (a channel this clean would
+        # otherwise outweigh the other by its sensor alone)
+        weights[ch] = max(nz[key] or 0.0, 3e-3 * rms)
+    out = {"noise": nz, "masks": masks}
+    p, i = _cal.default_fmu(variant, meta, records)
+    preds = [_cal.predict(variant, p, i, r) for r in records]
+    all_ = [np.ones(len(r), bool) for r in records]
+    out["default"] = {"params": p, "inputs": i, "preds": preds,
+                      "metrics": _cal.metrics(records, preds, all_)}
+    for key, ev, eff in (("baseline", base_eval, ()), ("extended", ext_eval, tuple(effects))):
+        if key == "extended" and not eff:
+            out[key] = out["baseline"]
+            continue
+        p, i = _cal.fmu_start(variant, eff, ev.fit.parameters, meta, records)
+        p, i = _cal.refine(variant, eff, p, i, records, masks, weights)
+        preds = [_cal.predict(variant, p, i, r) for r in records]
+        out[key] = {"params": p, "inputs": i, "preds": preds,
+                    "metrics": _cal.metrics(records, preds, held)}
+    return out

@@ -22,7 +22,7 @@ import numpy as np
 
 from shockfmu.identify.fit import measured, train_masks
 from shockfmu.identify.rank import concentration, describe_concentration
-from shockfmu.identify.ssv import fmu_parameters, write_ssv
+from shockfmu.identify.ssv import write_ssv
 
 
 def _clean(d):
@@ -43,6 +43,7 @@ class Report:
     effects: list
     ext_eval: object
     ext_full: object
+    calib: dict = None
 
     @property
     def verdict(self):
@@ -51,33 +52,58 @@ class Report:
 
     @property
     def gain(self):
-        """Held-out NRMSE reductions of the extended model vs the baseline."""
+        """Held-out NRMSE reductions of the extended model vs the baseline (FMU cores)."""
         out = {}
+        m0, m1 = self.calib["baseline"]["metrics"], self.calib["extended"]["metrics"]
         for key, gk in (("force_nrmse", "force_nrmse_reduction"),
                         ("voltage_nrmse", "voltage_nrmse_reduction")):
-            b = self.base_eval.metrics.get(key)
-            e = self.ext_eval.metrics.get(key)
+            b, e = m0.get(key), m1.get(key)
             out[gk] = (1.0 - e / b) if (b and e is not None) else None
         return out
 
+    def fmu_parameters(self, which="extended"):
+        """``(parameters, inputs)`` of a calibrated model that differ from the FMU defaults."""
+        from shockfmu.identify.calibrate import changed
+
+        c = self.calib[which]
+        return changed(self.variant, c["params"], c["inputs"])
+
     def to_dict(self):
         """The content of ``report.json``."""
+        c = self.calib
+        bp, bi = self.fmu_parameters("baseline")
+        ep, ei = self.fmu_parameters("extended")
+        dp, di = self.fmu_parameters("default")
+        conc = concentration(self.records, _by_channel(c["default"]["preds"], self.records),
+                             self.ctx)
         return {
             "variant": self.variant,
-            "baseline": {"parameters": _clean(self.base_full.parameters),
-                         "metrics": dict(self.base_eval.metrics)},
-            "findings": [{"effect": c.effect, "score": float(c.score), "evidence": c.evidence,
-                          "parameters": _clean(c.parameters)} for c in self.ranked],
-            "extended": {"effects": list(self.effects),
-                         "parameters": _clean(self.ext_full.parameters),
-                         "metrics": dict(self.ext_eval.metrics)},
+            "noise": dict(c["noise"]),
+            "default_fmu": {"parameters": dp, "inputs": di, "metrics": c["default"]["metrics"],
+                            "residual": [describe_concentration(conc, ch) for ch in conc]},
+            "baseline": {"parameters": bp, "inputs": bi,
+                         "metrics": dict(c["baseline"]["metrics"]),
+                         "screening": _clean(self.base_full.parameters)},
+            "findings": [{"effect": c_.effect, "score": float(c_.score),
+                          "evidence": c_.evidence, "parameters": _clean(c_.parameters),
+                          "metrics": dict(c_.metrics)} for c_ in self.ranked],
+            "extended": {"effects": list(self.effects), "parameters": ep, "inputs": ei,
+                         "metrics": dict(c["extended"]["metrics"]),
+                         "screening": _clean(self.ext_full.parameters)},
             "gain": self.gain,
         }
 
     def summary(self):
         """A short verdict for the terminal."""
         lines = []
-        m0, m1 = self.base_eval.metrics, self.ext_eval.metrics
+        c = self.calib
+        m0, m1, md = (c["baseline"]["metrics"], c["extended"]["metrics"],
+                      c["default"]["metrics"])
+        nz = c["noise"]
+        for key, label in (("force_nrmse", "force"), ("voltage_nrmse", "voltage")):
+            if md.get(key) is not None:
+                lines.append(f"default FMU {label} NRMSE: {md[key]:.4f} "
+                             f"(noise floor {nz[label + '_nrmse_floor']:.4f})")
         top = self.ranked[0]
         if top.effect == "none":
             lines.append(f"{self.variant}: the baseline is enough; no effect pays "
@@ -99,9 +125,10 @@ class Report:
         os.makedirs(out, exist_ok=True)
         with open(os.path.join(out, "report.json"), "w") as fh:
             json.dump(self.to_dict(), fh, indent=1)
-        mapped, unmapped = fmu_parameters(self.variant, self.ext_full.parameters,
-                                          self.ctx.meta)
-        write_ssv(os.path.join(out, f"{self.variant}.ssv"), mapped, self.variant,
+        params, inputs = self.fmu_parameters("extended")
+        params.update(inputs)
+        unmapped = []
+        write_ssv(os.path.join(out, f"{self.variant}.ssv"), params, self.variant,
                   name=f"identified {self.variant}: baseline"
                   + "".join(f" + {e}" for e in self.effects))
         plots = self._plots(out)
@@ -109,7 +136,9 @@ class Report:
 
     def _series(self):
         """Held-out-style predictions (training fit, all samples) of baseline and extended."""
-        return self.base_eval.pred, self.ext_eval.pred
+        c = self.calib
+        return (_by_channel(c["baseline"]["preds"], self.records),
+                _by_channel(c["extended"]["preds"], self.records))
 
     def _plots(self, out):
         import matplotlib
@@ -176,7 +205,7 @@ class Report:
     def _html(self, out, plots, unmapped):
         d = self.to_dict()
         e = html.escape
-        conc = concentration(self.records, self.base_eval.pred, self.ctx)
+        conc = concentration(self.records, self._series()[0], self.ctx)
         rows = "".join(
             f"<tr><td>{i + 1}</td><td>{e(f['effect'])}</td><td>{f['score']:.4f}</td>"
             f"<td>{e(f['evidence'])}</td><td>{e(_fmt_params(f['parameters']))}</td></tr>"
@@ -212,6 +241,15 @@ vertical-align:top;font-size:90%}}</style></head><body>
 """
         with open(os.path.join(out, "report.html"), "w") as fh:
             fh.write(page)
+
+
+def _by_channel(preds, records):
+    """Per-record core predictions as ``{channel: [array per record]}`` (measured channels)."""
+    out = {}
+    for ch in ("F", "V"):
+        if measured(records[0], ch) is not None:
+            out[ch] = [p[ch] for p in preds]
+    return out
 
 
 def _f(x):

@@ -1,0 +1,93 @@
+"""Drive an absorber core over a measured trajectory, exactly as an FMU host would.
+
+This is how ``identify`` evaluates the physics cores on data, and how a host
+(fmpy, the master) drives the FMU built from the same core: the inputs are
+held over each sample interval (zero-order hold), every output is read at
+the end of the step that led to it.
+
+Sample convention
+-----------------
+For samples ``(t_k, x_k, v_k)``, ``k = 0 .. n-1``:
+
+* at ``t_0`` the inputs are set to sample 0 and the outputs evaluated
+  (feed-through, the absorber at rest);
+* for ``k = 0 .. n-2`` the inputs are set to sample ``k + 1`` and the core
+  steps from ``t_k`` over ``h_k = t_{k+1} - t_k``; the outputs then belong to
+  sample ``k + 1``.
+
+So the velocity held over ``[t_k, t_{k+1})`` is the one measured at the end
+of the interval, and a feed-through term (damping, friction) is reported
+with the velocity of its own sample. An FMU in fmpy gives the same numbers
+when its inputs at step ``k`` are sample ``k + 1`` and its outputs are read
+after ``fmi2DoStep`` (the test ``tests/identify/test_identify_closed_loop.py``
+does exactly this).
+"""
+
+from shockfmu.errors import ParameterError
+
+
+def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F", "V_gen")):
+    """Outputs of ``core`` along a trajectory.
+
+    Parameters
+    ----------
+    core : AbsorberBase
+        A freshly built (or reset) absorber core.
+    t, x, v : sequence of float
+        Sample times [s] (strictly increasing), extension [m] and its rate [m/s].
+    R_load, R_jounce, R_rebound : float, optional
+        External loads [ohm], held over the whole trajectory (``None`` keeps
+        the input's start value; 0 selects ``R_load`` for a direction, see
+        :func:`~shockfmu.physics.ports.external_resistance`).
+    outputs : tuple of str
+        Output names to return.
+
+    Returns
+    -------
+    dict of str to list of float
+        Output name to one value per sample.
+
+    Raises
+    ------
+    ParameterError
+        When an output name is unknown or the core fails to step (the
+        message names the time).
+
+    Examples
+    --------
+    >>> from shockfmu.physics.viscous import ViscousAbsorber
+    >>> out = drive(ViscousAbsorber(c_rebound=100.0, c_jounce=100.0),
+    ...             [0.0, 0.1, 0.2], [0.0, 0.01, 0.0], [0.1, 0.0, -0.1])
+    >>> out["F"]
+    [10.0, 0.0, -10.0]
+    """
+    names = [o.name for o in core.OUTPUTS]
+    try:
+        idx = [names.index(o) for o in outputs]
+    except ValueError:
+        raise ParameterError(f"outputs = {outputs!r}: the core has {names}") from None
+    inp = core.inputs
+    if R_load is not None:
+        inp[2] = float(R_load)
+    inp[3] = float(R_jounce)
+    inp[4] = float(R_rebound)
+    t = [float(s) for s in t]
+    x = [float(s) for s in x]
+    v = [float(s) for s in v]
+    n = len(t)
+    cols = [[0.0] * n for _ in idx]
+    out = core.outputs
+    inp[0], inp[1] = x[0], v[0]
+    core.evaluate()
+    for c, j in zip(cols, idx):
+        c[0] = out[j]
+    step = core.step
+    for k in range(n - 1):
+        inp[0] = x[k + 1]
+        inp[1] = v[k + 1]
+        msg = step(t[k], t[k + 1] - t[k])
+        if msg:
+            raise ParameterError(f"{core.NAME} core: {msg}")
+        for c, j in zip(cols, idx):
+            c[k + 1] = out[j]
+    return dict(zip(outputs, cols))

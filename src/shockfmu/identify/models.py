@@ -58,8 +58,10 @@ EFFECTS = ("inertia", "viscous_friction", "coulomb_friction", "stribeck_friction
 #: effects that make sense for each variant (others are already in the
 #: baseline or have no physical meaning there)
 APPLICABLE = {
+    # no compliance: the viscous FMU has no series spring, and every effect identify
+    # names is an option of the FMU it calibrates
     "viscous": ("inertia", "coulomb_friction", "stribeck_friction", "asymmetric_damping",
-                "compliance", "hysteresis", "force_offset", "sensor_delay"),
+                "hysteresis", "force_offset", "sensor_delay"),
     "rack_pinion": ("coulomb_friction", "stribeck_friction", "backlash", "inductance",
                     "asymmetric_damping", "compliance", "hysteresis", "force_offset",
                     "sensor_delay"),

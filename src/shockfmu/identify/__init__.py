@@ -71,6 +71,9 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     if variant is None:
         raise DataError("no variant: give --variant or 'variant' in the JSON sidecar "
                         f"of {records[0].name}")
+    from shockfmu.physics.registry import parameters as _fmu_parameters
+
+    _fmu_parameters(variant, _cal.known(variant, meta))  # known constants the FMU accepts
     ctx = Context(records, meta)
     base_eval = _evaluate(baseline_model(variant, ctx), records)
     ctx.base = dict(base_eval.fit.parameters)

@@ -7,7 +7,10 @@ a short verdict. Exit status 0 on success, 2 on unusable data or options.
 """
 
 import argparse
+import math
+import os
 import sys
+import tempfile
 
 from shockfmu.errors import ShockFMUError
 from shockfmu.identify.data import VARIANTS
@@ -29,6 +32,19 @@ def build_parser(prog="shockfmu identify"):
     return p
 
 
+def _check_out(out):
+    """``None`` when ``out`` is (or can be made) a writable folder, else the problem."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        return "is a file, not a folder"
+    try:
+        os.makedirs(out, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        return f"cannot write there ({exc.strerror})"
+    return None
+
+
 def main(argv=None):
     """Run ``shockfmu identify``; returns the exit status."""
     from shockfmu.identify import identify
@@ -47,12 +63,22 @@ def main(argv=None):
     for k in ("R_external", "R_internal"):
         if getattr(args, k) is not None:
             overrides[k] = getattr(args, k)
+    if args.penalty is not None and not (math.isfinite(args.penalty) and args.penalty >= 0):
+        print(f"error: --penalty {args.penalty!r}: must be a finite number >= 0",
+              file=sys.stderr)
+        return 2
+    problem = _check_out(args.out)
+    if problem:
+        print(f"error: --out {args.out!r}: {problem}", file=sys.stderr)
+        return 2
     try:
         rep = identify(args.data, variant=args.variant, out=args.out, penalty=args.penalty,
                        **overrides)
     except ShockFMUError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for w in rep.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     print(rep.summary())
     print(f"report: {args.out}/report.html, parameter set: {args.out}/{rep.variant}.ssv")
     return 0

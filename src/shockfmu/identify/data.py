@@ -84,6 +84,7 @@ class Record:
     velocity_derived: bool = True
     n_cycles: int = 0
     cycle_starts: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    warnings: list = field(default_factory=list)
 
     def __len__(self):
         return len(self.t)
@@ -199,26 +200,100 @@ def read_sidecar(csv_path):
     return meta
 
 
+#: sidecar and option keys beside the FMU parameters of the variants
+_KNOWN_KEYS = _META_KEYS | {"smoothing_window", "R_external"}
+
+#: scale of the data beyond which identify warns (it is not what a shock absorber does:
+#: likely millimetres or another unit read as SI) and beyond which it refuses
+WARN_AMPLITUDE = 0.5  # m, displacement half range
+REFUSE_AMPLITUDE = 5.0  # m
+WARN_SPEED = 10.0  # m/s
+WARN_FORCE = 1.0e5  # N
+
+
+def _parameter_names():
+    from shockfmu.physics.registry import ABSORBERS
+
+    return {v.name for cls in ABSORBERS.values() for v in cls.PARAMETERS}
+
+
 def check_meta(meta, where):
-    """Check the variant and numeric parameters of a sidecar or override dict."""
+    """Check the keys and values of a sidecar or of the options.
+
+    Every key must be a sidecar key (``variant``, ``description``, ...,
+    ``smoothing_window``, ``R_external``) or a parameter of an absorber FMU;
+    parameters must be finite numbers; ``smoothing_window`` a finite time > 0.
+
+    Raises
+    ------
+    DataError
+        Listing every problem, each naming the key and its value.
+    """
     problems = []
     v = meta.get("variant")
     if v is not None and v not in VARIANTS:
         problems.append(f"{where}: variant = {v!r}: must be one of {', '.join(VARIANTS)}")
+    names = _parameter_names()
     for k, val in meta.items():
-        if k in _META_KEYS or k == "smoothing_window":
+        if k not in _KNOWN_KEYS and k not in names:
+            problems.append(f"{where}: unknown key {k!r} (= {val!r}): neither a sidecar key "
+                            f"({', '.join(sorted(_KNOWN_KEYS))}) nor a parameter of an "
+                            "absorber FMU")
+            continue
+        if k in _META_KEYS:
             continue
         if isinstance(val, bool) or not isinstance(val, (int, float)):
-            if isinstance(val, str):
-                continue  # free-text keys are kept but not used
             problems.append(f"{where}: {k} = {val!r}: must be a number")
         elif not math.isfinite(val):
             problems.append(f"{where}: {k} = {val}: must be finite")
+    sw = meta.get("smoothing_window")
+    if isinstance(sw, (int, float)) and not isinstance(sw, bool) and math.isfinite(sw) \
+            and not sw > 0:
+        problems.append(f"{where}: smoothing_window = {sw:g} s: must be > 0")
     for k in ("R_external", "R_internal"):
         if isinstance(meta.get(k), (int, float)) and not meta[k] >= 0:
             problems.append(f"{where}: {k} = {meta[k]:g} ohm: must be >= 0")
     if problems:
         raise DataError("\n".join(problems))
+
+
+def plausibility(rec):
+    """Warnings about the scale of a record; raises for what cannot be right.
+
+    Returns
+    -------
+    list of str
+        Messages (without the ``warning:`` prefix), each naming the column.
+
+    Raises
+    ------
+    DataError
+        For a displacement half range over ``REFUSE_AMPLITUDE`` or a measured
+        signal that is zero in every row.
+    """
+    out = []
+    amp = 0.5 * float(np.ptp(rec.x))
+    if amp > REFUSE_AMPLITUDE:
+        raise DataError(f"{rec.name}: column 'displacement': half range {amp:g} m; no shock "
+                        "absorber moves that far (is it in mm? the data must be in metres)")
+    if amp > WARN_AMPLITUDE:
+        out.append(f"{rec.name}: column 'displacement': half range {amp:g} m is more than "
+                   f"{WARN_AMPLITUDE:g} m (is it in mm? the data must be in metres)")
+    vmax = float(np.max(np.abs(rec.v)))
+    if vmax > WARN_SPEED:
+        col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
+        out.append(f"{rec.name}: column {col}: peak {vmax:g} m/s is more than "
+                   f"{WARN_SPEED:g} m/s (check the units of time and displacement)")
+    for col, y in (("force", rec.force), ("voltage", rec.voltage), ("current", rec.current)):
+        if y is None:
+            continue
+        if not np.any(y != 0.0):
+            raise DataError(f"{rec.name}: column {col!r} is 0 in every row: nothing to fit "
+                            "(drop the column if it was not measured)")
+        if col == "force" and float(np.max(np.abs(y))) > WARN_FORCE:
+            out.append(f"{rec.name}: column 'force': peak {float(np.max(np.abs(y))):g} N is "
+                       f"more than {WARN_FORCE:g} N (is it in N?)")
+    return out
 
 
 def local_poly_derivatives(t, x, half_width, degree=3):
@@ -321,14 +396,124 @@ def find_cycles(x, band=0.1):
     return np.asarray(starts, int)
 
 
+def _end_match(t, x, window):
+    """Cubic through the value and slope of ``x`` at both ends (local cubic fits over
+    ``window`` [s]): subtracted, the rest starts and ends at rest, so its mirror
+    extension is smooth to the second derivative and its spectrum has no leakage."""
+    T = t[-1] - t[0]
+    m = int(min(max(8, round(window / (t[1] - t[0]))), len(t) // 2))
+    ends = []
+    for sl in (slice(0, m), slice(len(t) - m, len(t))):
+        tc = t[sl] - t[sl][0 if sl.start == 0 else -1]
+        c = np.polyfit(tc, x[sl], 3)
+        ends.append((c[-1], c[-2]))
+    (x0, d0), (x1, d1) = ends
+    s = (t - t[0]) / T
+    h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+    h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+    p = h00 * x0 + h10 * T * d0 + h01 * x1 + h11 * T * d1
+    dp = ((6 * s ** 2 - 6 * s) * x0 + (3 * s ** 2 - 4 * s + 1) * T * d0
+          + (-6 * s ** 2 + 6 * s) * x1 + (3 * s ** 2 - 2 * s) * T * d1) / T
+    ddp = ((12 * s - 6) * x0 + (6 * s - 4) * T * d0 + (-12 * s + 6) * x1
+           + (6 * s - 2) * T * d1) / T ** 2
+    return p, dp, ddp
+
+
+def spectral_derivatives(t, x, sigma, f_min=0.0, end_window=0.05):
+    """Smoothed value and first two derivatives of a motion signal, by its spectrum.
+
+    A cubic through the value and slope at both ends is subtracted, the rest
+    extended by its mirror image (so the periodic extension is smooth) and
+    transformed. White noise of standard deviation ``sigma`` puts the same
+    expected power ``N sigma^2`` into every bin of the ``N``-point transform;
+    the motion's bins stand above it. Every bin above the cut-off
+    frequency (the highest at which the spectrum exceeds 20 times the noise
+    level, plus 25 %, at least ``f_min``) is dropped; below it each bin is
+    weighted by the Wiener gain ``max(0, 1 - N sigma^2 / |X|^2)``, the least
+    squares trade between the motion's bias and the noise's variance. The
+    derivatives are ``i omega`` and ``-omega^2`` times the weighted spectrum.
+
+    Parameters
+    ----------
+    t, x : ndarray
+        Sample times [s] and values (uneven sampling is resampled to the median
+        interval and back).
+    sigma : float
+        Noise standard deviation of ``x``
+        (:func:`shockfmu.identify.noise.noise_std`).
+    f_min : float
+        Lowest cut-off [Hz].
+    end_window : float
+        Window [s] of the local fits that match the ends (see ``_end_match``).
+
+    Returns
+    -------
+    xs, dx, ddx, f_cut : ndarray, ndarray, ndarray, float
+        Smoothed value, first and second derivative, and the cut-off [Hz].
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 4.0, 1e-3)
+    >>> rng = np.random.default_rng(0)
+    >>> x = 0.01 * np.sin(2 * np.pi * 1.5 * t) + rng.normal(0.0, 5e-6, len(t))
+    >>> xs, v, a, fc = spectral_derivatives(t, x, 5e-6)
+    >>> a_true = -0.01 * (2 * np.pi * 1.5) ** 2 * np.sin(2 * np.pi * 1.5 * t)
+    >>> bool(np.sqrt(np.mean((a - a_true)[500:-500] ** 2)) < 0.01)
+    True
+    """
+    t = np.asarray(t, float)
+    x = np.asarray(x, float)
+    h = np.diff(t)
+    uniform = bool(np.all(np.abs(h - h.mean()) <= 1e-6 * h.mean()))
+    if uniform:
+        tt, xx, dt = t, x, float(h.mean())
+    else:
+        dt = float(np.median(h))
+        tt = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+        xx = np.interp(tt, t, x)
+    n = len(xx)
+    trend, dtrend, ddtrend = _end_match(tt, xx, end_window)
+    y = xx - trend
+    ext = np.concatenate([y, y[-2:0:-1]])
+    N = len(ext)
+    X = np.fft.rfft(ext)
+    f = np.fft.rfftfreq(N, dt)
+    P = np.abs(X) ** 2
+    noise = N * max(float(sigma), 1e-300) ** 2
+    # the spectrum smoothed over 5 bins, so a single noisy bin does not set the cut-off
+    Ps = np.convolve(P, np.ones(5) / 5.0, mode="same")
+    strong = np.nonzero(Ps > 20.0 * noise)[0]
+    f_cut = 1.25 * f[strong[-1]] if len(strong) else f[-1]
+    f_cut = min(max(f_cut, f_min), f[-1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        G = np.where(P > 0, np.clip(1.0 - noise / P, 0.0, 1.0), 0.0)
+    G[f > f_cut] = 0.0
+    G[0] = 1.0
+    Xg = X * G
+    w = 2.0 * np.pi * f
+    xs = np.fft.irfft(Xg, N)[:n] + trend
+    dx = np.fft.irfft(1j * w * Xg, N)[:n] + dtrend
+    ddx = np.fft.irfft(-(w ** 2) * Xg, N)[:n] + ddtrend
+    if not uniform:
+        xs, dx, ddx = (np.interp(t, tt, c) for c in (xs, dx, ddx))
+    return xs, dx, ddx, float(f_cut)
+
+
 def make_record(name, cols, meta, smoothing_window=None):
     """Build a :class:`Record` from columns (validated), deriving ``v`` and ``a``.
+
+    Without ``smoothing_window`` the derivatives are spectral, with the
+    cut-off chosen from the noise of the displacement (or of the measured
+    velocity) estimated from the data (:func:`spectral_derivatives`); with
+    it, a local cubic fit over that window (Savitzky-Golay).
 
     Raises
     ------
     DataError
         When the motion has fewer than two full cycles.
     """
+    from shockfmu.identify.noise import noise_std
+
     t = np.asarray(cols["time"], float)
     x = np.asarray(cols["displacement"], float)
     starts = find_cycles(x)
@@ -337,17 +522,25 @@ def make_record(name, cols, meta, smoothing_window=None):
         raise DataError(f"{name}: column 'displacement': only {ncyc} full cycle(s) of motion "
                         "found; at least two are needed (one to fit, one to check)")
     period = float(np.median(np.diff(t[starts])))
-    if smoothing_window is None:
-        smoothing_window = period / 40.0
     dt = float(np.median(np.diff(t)))
-    half = max(3, int(round(0.5 * smoothing_window / dt)))
-    xs, v, a = local_poly_derivatives(t, x, half, 3)
-    derived = True
-    if "velocity" in cols:
-        vm = np.asarray(cols["velocity"], float)
-        _, a, _ = local_poly_derivatives(t, vm, half, 2)
-        v = vm
-        derived = False
+    derived = "velocity" not in cols
+    if smoothing_window is not None:
+        span = float(t[-1] - t[0])
+        if not smoothing_window <= 0.5 * span:
+            raise DataError(f"{name}: smoothing_window = {smoothing_window:g} s: must be at "
+                            f"most half the record ({0.5 * span:g} s)")
+        half = max(3, int(round(0.5 * smoothing_window / dt)))
+        xs, v, a = local_poly_derivatives(t, x, half, 3)
+        if not derived:
+            vm = np.asarray(cols["velocity"], float)
+            _, a, _ = local_poly_derivatives(t, vm, half, 2)
+            v = vm
+    else:
+        f_min = 2.0 / period
+        xs, v, a, _ = spectral_derivatives(t, x, noise_std(x), f_min, 0.1 * period)
+        if not derived:
+            vm = np.asarray(cols["velocity"], float)
+            v, a, _, _ = spectral_derivatives(t, vm, noise_std(vm), f_min, 0.1 * period)
     return Record(name=name, t=t, x=x, xs=xs, v=v, a=a,
                   force=cols.get("force"), voltage=cols.get("voltage"),
                   current=cols.get("current"), meta=dict(meta),
@@ -389,7 +582,9 @@ def load(paths, **overrides):
             meta = read_sidecar(p)
             meta.update({k: v for k, v in overrides.items() if v is not None})
             sw = meta.get("smoothing_window")
-            records.append(make_record(os.path.basename(p), cols, meta, sw))
+            rec = make_record(os.path.basename(p), cols, meta, sw)
+            rec.warnings = plausibility(rec)
+            records.append(rec)
         except DataError as exc:
             problems.append(str(exc))
     if problems:

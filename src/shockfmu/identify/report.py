@@ -46,6 +46,11 @@ class Report:
     calib: dict = None
 
     @property
+    def warnings(self):
+        """Plausibility warnings of the data (each names its file and column)."""
+        return [w for r in self.records for w in r.warnings]
+
+    @property
     def verdict(self):
         """Top-ranked effect, ``"none"`` when no effect pays."""
         return self.ranked[0].effect if self.ranked else "none"

@@ -1,0 +1,124 @@
+"""Implausible scales warn, what cannot be right is refused, bad values get a message.
+
+Issue 10 item 8: displacement in mm read as m, a velocity beyond any absorber,
+``smoothing_window`` of "abc", NaN or 1e300 in a sidecar, unknown sidecar keys,
+an all-zero force, a bad ``--out`` or ``--penalty``: each ends in one line
+naming the thing and the value (exit status 2), never a traceback.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from shockfmu.identify.cli import main
+
+
+def write(folder, name="bench", scale=1.0, force=None, meta=None, velocity=None, T=4.0):
+    t = np.arange(0.0, T, 2e-3)
+    x = 0.01 * np.sin(2 * math.pi * 1.5 * t)
+    v = 0.01 * 2 * math.pi * 1.5 * np.cos(2 * math.pi * 1.5 * t)
+    F = 3000.0 * v + 30.0 * np.sign(v) if force is None else force(t)
+    cols = [t, scale * x, F]
+    header = "time,displacement,force"
+    if velocity is not None:
+        cols.insert(2, velocity * v)
+        header = "time,displacement,velocity,force"
+    path = folder / f"{name}.csv"
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=header, comments="",
+               fmt="%.10g")
+    (folder / f"{name}.json").write_text(json.dumps(meta if meta is not None
+                                                    else {"variant": "viscous"}))
+    return str(path)
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    cap = capsys.readouterr()
+    assert "Traceback" not in cap.err
+    return rc, cap.err
+
+
+def test_displacement_in_mm_warns_and_names_the_column(tmp_path, capsys):
+    # 0.6 m half range: no absorber of the thesis moves that far, but it is not impossible
+    p = write(tmp_path, scale=60.0)
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"))
+    assert rc == 0
+    line = [x for x in err.splitlines() if x.startswith("warning:")]
+    assert any("'displacement'" in x and "0.6 m" in x for x in line), err
+    assert not any("'velocity'" in x for x in line), err  # 5.7 m/s: below 10 m/s
+
+
+def test_velocity_over_10_m_per_s_warns(tmp_path, capsys):
+    p = write(tmp_path, velocity=200.0)
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"))
+    assert rc == 0
+    assert any(x.startswith("warning:") and "column 'velocity'" in x and "10 m/s" in x
+               for x in err.splitlines()), err
+
+
+def test_displacement_in_mm_as_m_is_refused(tmp_path, capsys):
+    # +-10 mm written in mm: 10 "m" of travel cannot be right
+    rc, err = run(capsys, write(tmp_path, scale=1000.0), "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert err.startswith("error:") and "'displacement'" in err and "mm" in err
+
+
+def test_all_zero_force_is_refused(tmp_path, capsys):
+    p = write(tmp_path, force=lambda t: np.zeros_like(t))
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert "column 'force' is 0 in every row" in err
+
+
+@pytest.mark.parametrize("value,message", [
+    ("abc", "smoothing_window = 'abc': must be a number"),
+    (float("nan"), "smoothing_window = nan: must be finite"),
+    (1e300, "smoothing_window = 1e+300 s: must be at most half the record"),
+    (-0.01, "smoothing_window = -0.01 s: must be > 0"),
+], ids=["abc", "nan", "1e300", "negative"])
+def test_bad_smoothing_window_in_sidecar(tmp_path, capsys, value, message):
+    p = write(tmp_path, meta={"variant": "viscous", "smoothing_window": value})
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert message in err, err
+
+
+def test_unknown_sidecar_key_is_refused(tmp_path, capsys):
+    p = write(tmp_path, meta={"variant": "viscous", "R_extrenal": 10.0})
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert "unknown key 'R_extrenal'" in err
+
+
+def test_parameter_outside_the_fmu_range_is_refused(tmp_path, capsys):
+    meta = {"variant": "rack_pinion", "eta": 1.5, "R_external": 1.0}
+    rc, err = run(capsys, write(tmp_path, meta=meta), "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert "eta" in err and "1.5" in err
+
+
+def test_out_is_a_file(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    rc, err = run(capsys, write(tmp_path), "--out", str(f))
+    assert rc == 2
+    assert "is a file" in err
+
+
+@pytest.mark.parametrize("value", ["nan", "-1"])
+def test_bad_penalty(tmp_path, capsys, value):
+    rc, err = run(capsys, write(tmp_path), "--out", str(tmp_path / "o"), "--penalty", value)
+    assert rc == 2
+    assert "--penalty" in err
+
+
+def test_set_unknown_name_and_non_number(tmp_path, capsys):
+    p = write(tmp_path)
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"), "--set", "smoothing_window=abc")
+    assert rc == 2 and "NAME=NUMBER" in err
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"), "--set", "c_damp=3")
+    assert rc == 2 and "unknown key 'c_damp'" in err
+    rc, err = run(capsys, p, "--out", str(tmp_path / "o"), "--set", "smoothing_window=nan")
+    assert rc == 2 and "must be finite" in err

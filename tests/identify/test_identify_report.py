@@ -26,14 +26,21 @@ def test_cli_exit_status(run):
 def test_report_json_schema(run):
     with open(os.path.join(run[1], "report.json")) as fh:
         d = json.load(fh)
-    assert set(d) == {"variant", "baseline", "findings", "extended", "gain"}
+    assert set(d) == {"variant", "noise", "default_fmu", "baseline", "findings", "extended",
+                      "gain"}
     assert d["variant"] == "rack_pinion"
-    assert set(d["baseline"]) == {"parameters", "metrics"}
+    assert set(d["noise"]) == {"displacement_std", "force_std", "voltage_std", "current_std",
+                               "force_nrmse_floor", "voltage_nrmse_floor"}
+    assert 0 < d["noise"]["force_nrmse_floor"] < 0.02  # 0.5 % of RMS force noise (cases)
+    assert set(d["default_fmu"]) == {"parameters", "inputs", "metrics", "residual"}
+    # the shipped FMU (Table 2.1 friction defaults) is far from this bench
+    assert d["default_fmu"]["metrics"]["force_nrmse"] > 0.3
+    assert set(d["baseline"]) == {"parameters", "inputs", "metrics", "screening"}
     assert set(d["baseline"]["metrics"]) == {"force_nrmse", "voltage_nrmse"}
-    assert set(d["extended"]) == {"effects", "parameters", "metrics"}
+    assert set(d["extended"]) == {"effects", "parameters", "inputs", "metrics", "screening"}
     assert set(d["gain"]) == {"force_nrmse_reduction", "voltage_nrmse_reduction"}
     for f in d["findings"]:
-        assert set(f) == {"effect", "score", "evidence", "parameters"}
+        assert set(f) == {"effect", "score", "evidence", "parameters", "metrics"}
     scores = [f["score"] for f in d["findings"]]
     assert scores == sorted(scores, reverse=True)
     assert d["findings"][0]["effect"] == "coulomb_friction"

@@ -537,10 +537,17 @@ def make_record(name, cols, meta, smoothing_window=None):
             v = vm
     else:
         f_min = 2.0 / period
-        xs, v, a, _ = spectral_derivatives(t, x, noise_std(x), f_min, 0.1 * period)
+        # the ends are matched by local fits over 0.4 / f_cut (a pass with a tenth of
+        # the period finds f_cut): short enough to follow the motion's fastest tone,
+        # long enough to average the noise
+        sx = noise_std(x)
+        fc = spectral_derivatives(t, x, sx, f_min, 0.1 * period)[3]
+        xs, v, a, _ = spectral_derivatives(t, x, sx, f_min, 0.4 / fc)
         if not derived:
             vm = np.asarray(cols["velocity"], float)
-            v, a, _, _ = spectral_derivatives(t, vm, noise_std(vm), f_min, 0.1 * period)
+            sv = noise_std(vm)
+            fc = spectral_derivatives(t, vm, sv, f_min, 0.1 * period)[3]
+            v, a, _, _ = spectral_derivatives(t, vm, sv, f_min, 0.4 / fc)
     return Record(name=name, t=t, x=x, xs=xs, v=v, a=a,
                   force=cols.get("force"), voltage=cols.get("voltage"),
                   current=cols.get("current"), meta=dict(meta),

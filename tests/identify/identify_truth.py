@@ -61,6 +61,14 @@ class Motion:
         r, _, _ = self._r(t)
         return r * self._s(t)[0]
 
+    def xv(self, s):
+        """Displacement and velocity at one time ``s`` as plain floats (ODE speed)."""
+        if s < self.t_ramp:
+            return float(self.x(s)), float(self.v(s))
+        w1, w2, A1, A2, ph = self.w1, self.w2, self.A1, self.A2, self.phi
+        return (A1 * math.sin(w1 * s) + A2 * math.sin(w2 * s + ph),
+                A1 * w1 * math.cos(w1 * s) + A2 * w2 * math.cos(w2 * s + ph))
+
     def v(self, t):
         r, r1, _ = self._r(t)
         s0, s1, _ = self._s(t)
@@ -70,6 +78,50 @@ class Motion:
         r, r1, r2 = self._r(t)
         s0, s1, s2 = self._s(t)
         return r2 * s0 + 2 * r1 * s1 + r * s2
+
+
+class Tones(Motion):
+    """Sum of tones from rest: ``x = r(t) sum_j A_j sin(w_j t + phi_j)``.
+
+    A multisine (a few tones) or band-limited random motion (many tones of
+    seeded random phase, equal amplitude, between ``f_lo`` and ``f_hi``).
+    """
+
+    def __init__(self, freqs, amps, phases, t_ramp):
+        self.f = np.asarray(freqs, float)
+        self.w = 2 * math.pi * self.f
+        self.A = np.asarray(amps, float)
+        self.ph = np.asarray(phases, float)
+        self.t_ramp = t_ramp
+        self.A1, self.w1 = float(self.A[0]), float(self.w[0])
+
+    @classmethod
+    def multisine(cls, f1, amplitude, n=3, ratio=2.3, seed=0):
+        rng = np.random.default_rng(seed)
+        f = f1 * ratio ** np.arange(n)
+        A = amplitude * (f1 / f) ** 1.5 / np.sum((f1 / f) ** 1.5)
+        return cls(f, A, rng.uniform(0, 2 * math.pi, n), 0.5 / f1)
+
+    @classmethod
+    def random(cls, f_lo, f_hi, amplitude, n=25, seed=0):
+        rng = np.random.default_rng(seed)
+        f = np.linspace(f_lo, f_hi, n)
+        A = np.full(n, amplitude * math.sqrt(2.0 / n) / 3.0)  # RMS amplitude / 3
+        return cls(f, A, rng.uniform(0, 2 * math.pi, n), 1.0 / f_lo)
+
+    def _s(self, t):
+        t = np.asarray(t, float)
+        arg = np.multiply.outer(t, self.w) + self.ph
+        s0 = np.sin(arg) @ self.A
+        s1 = np.cos(arg) @ (self.A * self.w)
+        s2 = -(np.sin(arg) @ (self.A * self.w ** 2))
+        return s0, s1, s2
+
+    def xv(self, s):
+        if s < self.t_ramp:
+            return float(self.x(s)), float(self.v(s))
+        arg = self.w * s + self.ph
+        return float(np.sin(arg) @ self.A), float(np.cos(arg) @ (self.A * self.w))
 
 
 def _sign(v):
@@ -134,15 +186,11 @@ def rack_pinion(t, mo, p):
         Re = p["R_external"]
         c1 = G / (Ri + Re) + p.get("k_v_driven", 0.0)
         B, K, Cb = p["B"], p["K_b"], p["C_b"]
-        A1, w1, A2, w2, ph = mo.A1, mo.w1, mo.A2, mo.w2, mo.phi
+        xv = mo.xv
 
         def rhs(s, y):
             x1, v1 = y
-            if s < mo.t_ramp:
-                xs, vs = float(mo.x(s)), float(mo.v(s))
-            else:  # plain floats after the ramp (speed)
-                xs = A1 * math.sin(w1 * s) + A2 * math.sin(w2 * s + ph)
-                vs = A1 * w1 * math.cos(w1 * s) + A2 * w2 * math.cos(w2 * s + ph)
+            xs, vs = xv(s)
             rel = xs - x1
             if rel > B:
                 Fi = K * (rel - B) + Cb * (vs - v1)
@@ -220,14 +268,11 @@ def mmr(t, mo, p):
         d, Kc = p.get("d_clutch", 0.0), p["K_c"]
         Cc = 2 * 0.05 * math.sqrt(Kc * m_s)
 
-        A1, w1, A2, w2, ph, tr_ = mo.A1, mo.w1, mo.A2, mo.w2, mo.phi, mo.t_ramp
+        xv = mo.xv
 
         def rhs(q, y):
             w, e = y
-            if q < tr_:
-                u = abs(float(mo.v(q)))
-            else:  # plain floats after the ramp (speed)
-                u = abs(A1 * w1 * math.cos(w1 * q) + A2 * w2 * math.cos(w2 * q + ph))
+            u = abs(xv(q)[1])
             de = u - w
             if e <= 0.0 and de < 0.0:
                 de = 0.0  # the clutch overruns freely; no negative engagement travel

@@ -40,7 +40,8 @@ def test_report_json_schema(run):
     assert set(d["extended"]) == {"effects", "parameters", "inputs", "metrics", "screening"}
     assert set(d["gain"]) == {"force_nrmse_reduction", "voltage_nrmse_reduction"}
     for f in d["findings"]:
-        assert set(f) == {"effect", "score", "evidence", "parameters", "metrics"}
+        assert set(f) == {"effect", "score", "evidence", "parameters", "metrics", "gain"}
+        assert set(f["gain"]) == {"force", "voltage"}
     scores = [f["score"] for f in d["findings"]]
     assert scores == sorted(scores, reverse=True)
     assert d["findings"][0]["effect"] == "coulomb_friction"

@@ -29,6 +29,9 @@ def build_parser(prog="shockfmu identify"):
                    help="known parameter (SI), overrides the sidecar; repeatable")
     p.add_argument("--penalty", type=float, default=None,
                    help="score penalty per added parameter (default 0.02)")
+    p.add_argument("--check-fmu", action="store_true",
+                   help="load the variant's FMU in fmpy, apply the written .ssv, drive it "
+                   "with the data and print how well it reproduces data and prediction")
     return p
 
 
@@ -80,8 +83,61 @@ def main(argv=None):
     for w in rep.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(rep.summary())
-    print(f"report: {args.out}/report.html, parameter set: {args.out}/{rep.variant}.ssv")
+    ssv = os.path.join(args.out, f"{rep.variant}.ssv")
+    print(f"report: {args.out}/report.html, parameter set: {ssv}")
+    if args.check_fmu:
+        try:
+            chk = check_fmu(rep, ssv)
+        except ShockFMUError as exc:
+            print(f"error: --check-fmu: {exc}", file=sys.stderr)
+            return 2
+        print(f"FMU check ({rep.variant}.fmu in fmpy + {rep.variant}.ssv, driven by the data): "
+              f"force NRMSE {chk['force_nrmse']:.4f} against the data, "
+              f"{chk['max_deviation']:.1e} of the force range from identify's prediction")
     return 0
+
+
+def check_fmu(rep, ssv_path):
+    """Run the variant's FMU in fmpy with the ``.ssv`` over each record.
+
+    The FMU's inputs at step ``k`` are sample ``k + 1`` of the displacement
+    and of the velocity identify derived from it (the convention of
+    :mod:`shockfmu.physics.trajectory`); outputs are read after each step.
+
+    Returns
+    -------
+    dict
+        ``force_nrmse`` of the FMU against the measured force (all samples but
+        the first, pooled) and ``max_deviation`` from identify's extended
+        prediction, as a fraction of the force range.
+    """
+    import numpy as np
+
+    from shockfmu.errors import DataError
+    from shockfmu.fmu import hosts
+    from shockfmu.fmu.build import ensure_built
+    from shockfmu.identify.ssv import read_ssv
+
+    fmu = ensure_built([rep.variant])[rep.variant]
+    vals = {k.split(".", 1)[1]: v for k, (v, _) in read_ssv(ssv_path).items()}
+    inputs = {k: vals.pop(k) for k in ("R_load", "R_jounce", "R_rebound") if k in vals}
+    num = den = 0.0
+    dev = 0.0
+    for rec, pred in zip(rep.records, rep.calib["extended"]["preds"]):
+        if rec.force is None:
+            raise DataError("needs a measured force")
+        h = np.diff(rec.t)
+        if not np.allclose(h, h[0], rtol=1e-6):
+            raise DataError(f"{rec.name}: uneven sampling; the FMU check needs a fixed step")
+        series = {"x": rec.x[1:].tolist(), "v": rec.v[1:].tolist()}
+        for k, val in inputs.items():
+            series[k] = [val] * (len(rec) - 1)
+        F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], float(h[0]), parameters=vals)["F"])
+        y = rec.force[1:]
+        num += float((F - y) @ (F - y))
+        den += float(y @ y)
+        dev = max(dev, float(np.max(np.abs(F - pred["F"][1:]))) / float(np.ptp(rec.force)))
+    return {"force_nrmse": math.sqrt(num / den), "max_deviation": dev}
 
 
 if __name__ == "__main__":  # pragma: no cover

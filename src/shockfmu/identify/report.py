@@ -91,7 +91,9 @@ class Report:
                          "screening": _clean(self.base_full.parameters)},
             "findings": [{"effect": c_.effect, "score": float(c_.score),
                           "evidence": c_.evidence, "parameters": _clean(c_.parameters),
-                          "metrics": dict(c_.metrics)} for c_ in self.ranked],
+                          "metrics": dict(c_.metrics),
+                          "gain": _gains(self.base_eval.metrics, c_.metrics)}
+                         for c_ in self.ranked],
             "extended": {"effects": list(self.effects), "parameters": ep, "inputs": ei,
                          "metrics": dict(c["extended"]["metrics"]),
                          "screening": _clean(self.ext_full.parameters)},
@@ -109,6 +111,10 @@ class Report:
             if md.get(key) is not None:
                 lines.append(f"default FMU {label} NRMSE: {md[key]:.4f} "
                              f"(noise floor {nz[label + '_nrmse_floor']:.4f})")
+        conc = concentration(self.records, _by_channel(c["default"]["preds"], self.records),
+                             self.ctx)
+        if "F" in conc:
+            lines.append(f"default FMU: {describe_concentration(conc, 'F')}")
         top = self.ranked[0]
         if top.effect == "none":
             lines.append(f"{self.variant}: the baseline is enough; no effect pays "
@@ -246,6 +252,15 @@ vertical-align:top;font-size:90%}}</style></head><body>
 """
         with open(os.path.join(out, "report.html"), "w") as fh:
             fh.write(page)
+
+
+def _gains(m0, m1):
+    """Held-out NRMSE reduction per channel, ``{"force": r, "voltage": q}`` (``None`` if absent)."""
+    out = {}
+    for key, label in (("force_nrmse", "force"), ("voltage_nrmse", "voltage")):
+        b, e = m0.get(key), m1.get(key)
+        out[label] = (1.0 - e / b) if (b and e is not None) else None
+    return out
 
 
 def _by_channel(preds, records):

@@ -114,7 +114,7 @@ def test_derived_velocity_of_noisy_sine(tmp_path):
     t = np.arange(0, 3.0, 1 / fs)
     rng = np.random.default_rng(7)
     x = 0.01 * np.sin(2 * np.pi * f * t) + rng.normal(0, 5e-6, len(t))
-    p = _write(tmp_path / "a.csv", HEADER, zip(t, x, np.zeros_like(t)))
+    p = _write(tmp_path / "a.csv", HEADER, zip(t, x, 100.0 * np.cos(2 * np.pi * f * t)))
     (rec,) = load(p)
     v_true = 0.01 * 2 * np.pi * f * np.cos(2 * np.pi * f * t)
     err = np.sqrt(np.mean((rec.v - v_true) ** 2)) / np.sqrt(np.mean(v_true ** 2))
@@ -126,3 +126,22 @@ def test_find_cycles_ignores_noise():
     rng = np.random.default_rng(0)
     x = np.sin(2 * np.pi * t) + rng.normal(0, 0.05, len(t))
     assert len(find_cycles(x)) - 1 == 3  # starts at t = 1, 2, 3, 4 s
+
+
+def test_acceleration_noise_chosen_from_the_data(tmp_path):
+    # Issue 9: +-10 mm at 1.5 Hz, 1 kHz, 5 um RMS noise. A 17-sample Savitzky-Golay second
+    # derivative (period / 40) carries about 0.11 m/s^2 of noise, 29 N on 250 kg. The
+    # spectral estimate, cut off where the motion leaves the noise (estimated from the data),
+    # stays below 0.01 m/s^2 RMS away from the ends (2.5 N on 250 kg, near the 2 N force noise).
+    fs, f = 1000.0, 1.5
+    t = np.arange(0, 8.0, 1 / fs)
+    rng = np.random.default_rng(5)
+    w = 2 * np.pi * f
+    x = 0.01 * np.sin(w * t) + rng.normal(0, 5e-6, len(t))
+    p = _write(tmp_path / "a.csv", HEADER, zip(t, x, 100.0 * np.cos(w * t)))
+    (rec,) = load(p)
+    a_true = -0.01 * w * w * np.sin(w * t)
+    inner = slice(100, -100)
+    assert np.sqrt(np.mean((rec.a - a_true)[inner] ** 2)) < 0.01
+    _, _, a_sg = local_poly_derivatives(t, x, 8, 3)
+    assert np.sqrt(np.mean((a_sg - a_true)[inner] ** 2)) > 0.05  # the old estimator

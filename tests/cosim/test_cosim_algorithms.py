@@ -198,3 +198,15 @@ def test_implicit_coupling_bad_options(fmus, kwargs, match):
 
     with pytest.raises(ParameterError, match=match):
         Master(oscillator(fmus), **kwargs)
+
+
+def test_gauss_seidel_uses_the_new_values_and_beats_jacobi(fmus):
+    # On x' = y, y' = -x at h = 0.01 (order-0 hold), Gauss-Seidel hands B the value A
+    # just computed, Jacobi the start-of-step one. Measured errors at T = 2 s:
+    # Gauss-Seidel 0.00454, Jacobi 0.01005 (symplectic Euler against explicit Euler,
+    # whose first-order error constants differ by about 2). A Gauss-Seidel that read a
+    # start-of-step snapshot would give Jacobi's error.
+    gs = oscillator_error(fmus, "gauss-seidel", 0, 0.01)
+    jac = oscillator_error(fmus, "jacobi", 0, 0.01)
+    assert gs < 0.6 * jac, (gs, jac)
+    assert jac == pytest.approx(0.01005, rel=0.02)

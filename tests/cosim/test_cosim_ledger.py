@@ -92,3 +92,17 @@ def test_ledger_without_position_uses_the_trapezoid(fmus):
     assert e.E_vehicle == pytest.approx(lost, rel=1e-3)
     assert "energy ledger" in r.ledger.format()
     assert r.ledger.as_dict()["total"]["E_mech"] == pytest.approx(e.E_mech)
+
+
+def test_ledger_closure_counts_the_stored_energy(fmus):
+    # A 20 kg rack moving with the mass holds kinetic energy when the run stops at 0.2 s
+    # (the mass is still fast): E_stored is over a tenth of E_mech, so a closure that
+    # forgot it would be off by that much. The coupling integral is the port's energy,
+    # which is the booked E_mech step by step.
+    system = ring_down(fmus)
+    system.components[0].parameters["m_rack"] = 20.0
+    r = Master(system, step=1e-3).run(0.2, progress=False)
+    e = r.ledger.entries[0]
+    assert e.E_stored > 0.1 * e.E_mech
+    assert abs(e.closure) < 0.01 * e.E_mech
+    assert e.E_coupling == pytest.approx(e.E_harvested + e.E_loss + e.E_stored, rel=1e-6)

@@ -407,9 +407,8 @@ def test_two_builds_from_different_sources_run_their_own_code(extracted, tmp_pat
     doubled = build.copy_sources(tmp_path / "doubled")
     viscous = doubled / "shockfmu" / "physics" / "viscous.py"
     text = viscous.read_text()
-    assert "return c * v, 0.0, 0.0, 0.0" in text
-    viscous.write_text(text.replace("return c * v, 0.0, 0.0, 0.0",
-                                    "return 2.0 * c * v, 0.0, 0.0, 0.0"))
+    assert "J = c * v * h" in text
+    viscous.write_text(text.replace("J = c * v * h", "J = 2.0 * c * v * h"))
     unit = registry.UNITS["viscous"]
     paths = [build.build_unit(unit, tmp_path / d, source_root=src)
              for d, src in (("a", original), ("b", doubled))]

@@ -11,11 +11,17 @@ An absorber's force is the sum of
   and voltage outputs.
 
 Inputs are held constant over a communication step (zero-order hold, the FMI
-co-simulation default). A rigidly driven inertia ``m`` therefore sees its
-velocity jump at each communication point; its force is reported with the
-backward-difference acceleration ``a = (v_k - v_{k-1}) / h_{k-1}`` and the
-work of the jump is ``m (v_k^2 - v_{k-1}^2) / 2``, so kinetic energy is
-accounted for exactly and the jump dissipates nothing.
+co-simulation default), so every force of a step acts at the held velocity
+``v``: the step's mechanical work is ``v J`` with ``J`` its impulse, and the
+force port reports the mean force ``F = J / h``. After ``step(t, h)`` that is
+the force of the step just taken; after new inputs are set (:meth:`evaluate`)
+it is the force of the coming step, predicted for a step as long as the last
+one by the same step function. So ``F v h`` summed over the steps is ``E_mech``
+(to rounding) whichever way a host reads the port. A rigidly driven inertia
+``m`` sees its velocity jump at each communication point; the jump's impulse
+``m (v_k - v_{k-1})`` acts at ``v_k``, and the part ``m (v_k - v_{k-1})^2 / 2``
+of its work that is not kinetic energy is booked as loss (it vanishes as the
+step goes to zero). The same holds for a flywheel a rigid clutch takes along.
 
 Energy ledger (every term a state, so get/set state restores it)::
 
@@ -75,12 +81,15 @@ class AbsorberBase:
     ``_trans_force(v, R)``
         instantaneous transmission force [N] and electrical outputs
         ``(F, i, omega, e_terminal)`` at the current state for input ``v``
-        and external resistance ``R`` (feed-through of ``v`` included).
+        and external resistance ``R`` (feed-through of ``v`` included); the
+        force is reported only before the first step, when no step length
+        is known (inertia terms zero then).
     ``_trans_step(h, v, R)``
-        advance the transmission states over ``h``; return
-        ``(W_in, E_load, E_loss, msg)``: work done on the transmission,
-        energy into the external load, energy dissipated, error message or
-        ``None``.
+        advance the transmission states over ``h`` (``self.s`` is a copy the
+        step may change in place); return ``(J, E_load, E_loss, msg)``: the
+        impulse of the transmission force over the step [N s] (its work is
+        ``v J``), energy into the external load, energy dissipated, error
+        message or ``None``.
     ``_trans_stored()``
         stored energy [J] of the transmission (kinetic, magnetic, elastic).
     """
@@ -112,7 +121,6 @@ class AbsorberBase:
             "t": 0.0,
             "v_prev": 0.0,  # input velocity of the previous step [m/s]
             "h_prev": 0.0,  # length of the previous step [s]
-            "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -123,6 +131,7 @@ class AbsorberBase:
         }
         self.s.update(self._trans_state())
         self.s["E_stored0"] = self.stored_energy()
+        self._trial = None  # (state, t, h, inputs, result) of the step evaluate() took
         self.evaluate()
 
     def get_state(self):
@@ -136,6 +145,7 @@ class AbsorberBase:
         s = dict(state["s"])
         s["hist"] = [list(r) for r in s["hist"]]
         self.s = s
+        self._trial = None
         self.inputs[:] = state["inputs"]
         self.outputs[:] = state["outputs"]
 
@@ -169,7 +179,7 @@ class AbsorberBase:
 
     # --- evaluation -----------------------------------------------------------
     def _housing_force(self, v, a, f_fric=None):
-        """Housing force [N] at velocity ``v`` and acceleration ``a``.
+        """Instantaneous housing force [N] at velocity ``v`` and acceleration ``a``.
 
         ``f_fric`` is the Stribeck friction at ``v`` when the caller has it already.
         """
@@ -178,40 +188,51 @@ class AbsorberBase:
             f_fric = stribeck(v, *self._friction)
         return m_rack * a + f_fric + F_hyst * self.s["z"] + F_offset
 
-    def _accel(self, v):
-        """Acceleration of the rigidly driven parts [m/s^2] seen with input velocity ``v``.
-
-        A new input (``v`` differs from the one of the last step) gives the
-        backward difference ``(v - v_prev) / h_prev``; evaluated after a step
-        with its own input it is that step's velocity jump over the previous
-        interval (``a_last``), so a host reading ``F`` right after
-        ``fmi2DoStep`` sees the inertia force the step applied.
-        """
-        s = self.s
-        if v == s["v_prev"]:
-            return s["a_last"]
-        h = s["h_prev"]
-        return (v - s["v_prev"]) / h if h > 0.0 else 0.0
-
     def evaluate(self):
-        """Compute the outputs from the current state and inputs (feed-through)."""
+        """Compute the outputs from the current state and inputs (feed-through).
+
+        ``F`` is the mean force over the coming step with these inputs held,
+        predicted for a step as long as the last one by advancing a copy of
+        the state with the same step function; a :meth:`step` of that length
+        with the same inputs then takes the prediction as it is, so the force
+        a host applies over the step is the force whose work the core books.
+        Before the first step no step length is known and ``F`` is the
+        instantaneous force (inertia terms zero).
+        """
         inp = self.inputs
         v = inp[1]
         R = external_resistance(v, inp[2], inp[3], inp[4])
-        self._write_outputs(v, R, stribeck(v, *self._friction))
+        f_fric = stribeck(v, *self._friction)
+        s = self.s
+        h = s["h_prev"]
+        self._trial = None
+        F = None
+        if h > 0.0:
+            t = s["t"]
+            res = self._advance(t, h, v, R, f_fric)
+            if not isinstance(res, str):
+                self._trial = (s, t, h, tuple(inp), res)
+                F = res[1]
+        self._write_outputs(v, R, f_fric, F)
 
-    def _write_outputs(self, v, R, f_fric):
-        """:meth:`evaluate` for input velocity ``v``, load ``R`` and friction ``f_fric``.
+    def _write_outputs(self, v, R, f_fric, F_mean=None):
+        """Outputs for input velocity ``v``, load ``R`` and friction ``f_fric``.
 
-        :meth:`step` has the three at hand, so it calls this directly.
+        ``F_mean`` is the force to report (the mean over a step); ``None``
+        gives the instantaneous force. The electrical outputs are the
+        instantaneous values of the current state.
         """
         F_tr, i, omega, e_term = self._trans_force(v, R)
-        F = F_tr + self._housing_force(v, self._accel(v), f_fric)
+        if F_mean is None:
+            F = F_tr + self._housing_force(v, 0.0, f_fric)
+        else:
+            F = F_mean
         s = self.s
+        P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
             F, e_term = self._delayed(s["t"], F, e_term)
         # In place (the FMU layer holds the list); the order of ABSORBER_OUTPUTS.
-        self.outputs[F_:E_LOSS + 1] = (F, i * i * R, e_term, i, omega,
+        self.outputs[F_:E_LOSS + 1] = (F, P_load, e_term, i, omega,
                                        s["E_harv"], s["E_mech"], s["E_loss"])
 
     def _delayed(self, t, F, V):
@@ -233,68 +254,101 @@ class AbsorberBase:
         return hist[0][1], hist[0][2]
 
     # --- stepping -------------------------------------------------------------
-    def step(self, t, h):
-        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
-        s = self.s
+    def _advance(self, t, h, v, R, f_fric):
+        """The step from ``t`` over ``h`` with ``v``, ``R`` held, on a copy of the state.
+
+        Every force acts at the held velocity ``v``, so the work of the step is
+        ``v J`` with ``J`` the impulse (integral of the force) of the step, and
+        ``F = J / h`` is the force whose product with ``v`` is the booked work.
+        A rigidly driven mass ``m`` whose velocity jumps by ``dv`` at the
+        communication point takes the impulse ``m dv`` at ``v``: work
+        ``m dv v``, of which ``m dv^2 / 2`` is the loss of the zero-order
+        hold's jump (it vanishes with the step) and the rest its kinetic energy.
+
+        Returns
+        -------
+        tuple or str
+            ``(state, F_mean)`` with the new state dict and the mean force [N]
+            of the step, or an error message (the current state untouched).
+        """
+        old = self.s
+        s = dict(old)
         m_rack, F_hyst, F_offset, delayed = self._housing
-        inp = self.inputs
-        v = inp[1]
-        R = external_resistance(v, inp[2], inp[3], inp[4])
-        saved = None
+        if delayed:
+            s["hist"] = list(old["hist"])
+        self.s = s
         try:
-            # Cheap snapshot (flat dict of floats; the delay history is only appended to).
-            saved = (dict(s), len(s["hist"]), list(self.outputs))
-            # Work of the velocity jump on the rigidly moving mass (exact, lossless).
-            dW_jump = 0.5 * m_rack * (v * v - s["v_prev"] ** 2)
-            W_tr, E_load, E_loss_tr, msg = self._trans_step(h, v, R)
+            dv = v - s["v_prev"]
+            J_jump = m_rack * dv
+            J_tr, E_load, E_loss_tr, msg = self._trans_step(h, v, R)
             if msg:
-                self._restore(saved)
-                return f"{msg} at t = {t:.6g} s"
+                return msg
             # Housing terms with v constant over the step.
-            f_fric = stribeck(v, *self._friction)
-            W_fric = f_fric * v * h
-            W_hyst = 0.0
+            J_fric = f_fric * h
+            J_hyst = 0.0
             if F_hyst > 0.0:
                 z1, zint = dahl_step(s["z"], v, h, self.p["x_hyst"])
-                W_hyst = F_hyst * v * zint
+                J_hyst = F_hyst * zint
                 s["z"] = z1
-            W_off = F_offset * v * h
+            J = J_tr + J_jump + J_fric + J_hyst + F_offset * h
+            F_mean = J / h
             s["travel"] += v * h
-            s["E_mech"] += dW_jump + W_tr + W_fric + W_hyst + W_off
+            s["E_mech"] += F_mean * v * h
             s["E_harv"] += E_load
-            s["E_loss"] += E_loss_tr + W_fric + W_hyst
-            s["a_last"] = (v - s["v_prev"]) / s["h_prev"] if s["h_prev"] > 0.0 else 0.0
+            s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
             s["v_prev"] = v
             s["h_prev"] = h
             s["t"] = t + h
-            if delayed:
-                self._record(s["t"])
-            self._write_outputs(v, R, f_fric)  # what evaluate() gives, friction reused
-            # The sum is finite when every output is (cheap); only when it is not, look
-            # closer (finite outputs can still overflow the sum).
-            check = sum(self.outputs)
-            if check - check != 0.0 and not all(math.isfinite(o) for o in self.outputs):
-                self._restore(saved)
-                return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         except (ArithmeticError, ValueError) as exc:
-            if saved is not None:
-                self._restore(saved)
             return f"numerical failure at t = {t:.6g} s: {exc}"
+        finally:
+            self.s = old
+        return s, F_mean
+
+    def step(self, t, h):
+        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
+
+        Afterwards ``F`` is the mean force of the step (``F v h`` is the step's
+        mechanical energy) and the other outputs are the values at ``t + h``.
+        """
+        inp = self.inputs
+        v = inp[1]
+        R = external_resistance(v, inp[2], inp[3], inp[4])
+        f_fric = stribeck(v, *self._friction)
+        trial = self._trial
+        self._trial = None
+        old = self.s
+        if (trial is not None and trial[0] is old and trial[2] == h
+                and trial[3] == tuple(inp)):
+            res = trial[4]  # evaluate() took this very step already
+            res[0]["t"] = t + h  # the host's time (its grid may round differently)
+        else:
+            res = self._advance(t, h, v, R, f_fric)
+            if isinstance(res, str):
+                return res if " at t = " in res else f"{res} at t = {t:.6g} s"
+        new, F_mean = res
+        saved_outputs = list(self.outputs)
+        self.s = new
+        try:
+            if self._housing[3]:
+                self._record(new["t"], v, R, F_mean)
+            self._write_outputs(v, R, f_fric, F_mean)
+        except (ArithmeticError, ValueError) as exc:
+            self.s = old
+            self.outputs[:] = saved_outputs
+            return f"numerical failure at t = {t:.6g} s: {exc}"
+        # The sum is finite when every output is (cheap); only when it is not, look
+        # closer (finite outputs can still overflow the sum).
+        check = sum(self.outputs)
+        if check - check != 0.0 and not all(math.isfinite(o) for o in self.outputs):
+            self.s = old
+            self.outputs[:] = saved_outputs
+            return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         return None
 
-    def _restore(self, saved):
-        s, n_hist, outputs = saved
-        hist = s["hist"]
-        del hist[n_hist:]
-        self.s = s
-        self.outputs[:] = outputs
-
-    def _record(self, t):
-        """Append the undelayed force and voltage at ``t`` to the delay history."""
-        x, v, R_load, R_j, R_r = self.inputs[:5]
-        R = external_resistance(v, R_load, R_j, R_r)
-        F_tr, i, omega, e_term = self._trans_force(v, R)
-        F = F_tr + self._housing_force(v, 0.0)
+    def _record(self, t, v, R, F):
+        """Append the undelayed force ``F`` and the voltage at ``t`` to the delay history."""
+        e_term = self._trans_force(v, R)[3]
         hist = self.s["hist"]
         hist.append([t, F, e_term])
         keep = t - 2.0 * self.p["t_delay"]

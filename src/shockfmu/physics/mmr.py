@@ -65,6 +65,82 @@ CLUTCH_PARAMETERS = (
 )
 
 
+def _phi1(x):
+    """``(1 - exp(-x)) / x``, accurate for small ``x`` (1 at 0)."""
+    return -math.expm1(-x) / x if x != 0.0 else 1.0
+
+
+def _phi2(x):
+    """``(1 - phi1(x)) / x = (x - 1 + exp(-x)) / x^2``, accurate for small ``x``."""
+    if x < 0.1:
+        term, total = 0.5, 0.0
+        for k in range(12):  # sum (-x)^k / (k + 2)!, error below 1e-16 for x < 0.1
+            total += term
+            term *= -x / (k + 3)
+        return total
+    return (1.0 - _phi1(x)) / x
+
+
+def _chi(x):
+    """``(1 - 2 phi1(x) + phi1(2 x)) / x^2``, accurate for small ``x``."""
+    if x < 0.1:
+        total = 0.0
+        fact = 6.0  # (k + 3)!
+        for k in range(14):  # sum (-1)^k (2^(k+2) - 2) x^k / (k + 3)!
+            total += (-1.0) ** k * (2.0 ** (k + 2) - 2.0) * x ** k / fact
+            fact *= k + 4
+        return total
+    return (1.0 - 2.0 * _phi1(x) + _phi1(2.0 * x)) / (x * x)
+
+
+def overrun(v0, T, c, m, f):
+    """Free deceleration ``m dv/dt = -c v - f`` from ``v0`` over ``T``.
+
+    With ``a = c / m`` and ``s = a v0 + f / m`` the solution is
+    ``v(t) = v0 - s G(t)``, ``G(t) = (1 - exp(-a t)) / a``; written with the
+    functions ``phi1``, ``phi2``, ``chi`` of ``x = a T`` it stays accurate as
+    the generator damping ``c`` vanishes (open circuit, ``c ~ 1/R``), where
+    the textbook form ``(v0 + f/c) exp(-a t) - f/c`` cancels catastrophically.
+
+    Returns
+    -------
+    v1, int_v, int_v2 : float
+        Speed at ``T`` [m/s], integrals of ``v`` [m] and ``v^2`` [m^2/s].
+    """
+    a = c / m
+    x = a * T
+    if x > 1.0:
+        # Strong damping: f / c is small, and the exponential form has no cancellation
+        # (the phi form would cancel in int_v2 by a factor of x).
+        vf = f / c
+        w = v0 + vf
+        e = math.exp(-x)
+        return (w * e - vf, w * (1.0 - e) / a - vf * T,
+                w * w * (1.0 - e * e) / (2.0 * a) - 2.0 * w * vf * (1.0 - e) / a + vf * vf * T)
+    s = a * v0 + f / m
+    v1 = v0 - s * T * _phi1(x)
+    p2 = _phi2(x)
+    int_v = v0 * T - s * T * T * p2
+    int_v2 = v0 * v0 * T - 2.0 * v0 * s * T * T * p2 + s * s * T ** 3 * _chi(x)
+    return v1, int_v, int_v2
+
+
+def overrun_time(v0, u, c, m, f):
+    """Time [s] for the free deceleration of :func:`overrun` to bring ``v0`` down to ``u``.
+
+    ``inf`` when it never gets there (``u = 0`` without friction).
+    """
+    if v0 <= u:
+        return 0.0
+    a = c / m
+    b = f / m
+    den = a * u + b
+    if den <= 0.0:
+        return math.inf
+    y = a * (v0 - u) / den
+    return math.log1p(y) / a if a > 0.0 else (v0 - u) / b
+
+
 class _RectifierBase(AbsorberBase):
     """Motion-rectifier dynamics shared by the rack-pinion and ball-screw MMR."""
 
@@ -100,7 +176,7 @@ class _RectifierBase(AbsorberBase):
         )
 
     def _trans_state(self):
-        return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
+        return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0}
 
     def c_g(self, R_tot):
         """Generator damping at the input [N s/m] for total resistance ``R_tot``."""
@@ -115,10 +191,19 @@ class _RectifierBase(AbsorberBase):
             E += 0.5 * p["K_c"] * s["phi"] ** 2
         return E
 
-    def _current(self, v_s, R_tot):
+    def _electrical(self, v_s, R, R_tot):
+        """Generator current [A] and load voltage [V] at rotating-side speed ``v_s``.
+
+        The current is the state when ``L > 0``, else algebraic. At an open
+        circuit (``R = inf``) no current flows and the load sees the EMF.
+        """
+        if R_tot == math.inf:
+            return 0.0, self._nke * v_s
         if self.p["L"] > 0.0:
-            return self.s["i"]
-        return self.n * self.p["k_e"] * v_s / R_tot
+            i = self.s["i"]
+            return i, R * i
+        i = self._nke * v_s / R_tot
+        return i, R * i
 
     def _trans_force(self, v, R):
         p = self.p
@@ -127,41 +212,28 @@ class _RectifierBase(AbsorberBase):
         u = abs(v)
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         v_s = s["v_s"]
-        if self.compliant_l0:  # the K_c > 0 branch below with the algebraic current
-            phi = s["phi"]
-            if phi > 0.0 and (sv == s["dir"] or sv == 0.0):
-                F = p["K_c"] * phi + p["C_c"] * (u - v_s)
-                if F < 0.0:
-                    F = 0.0
-            else:
-                F = 0.0  # released, or the other clutch takes over fully released
-            i = self._nke * v_s / R_tot
-            return sv * F, i, self.n * v_s, R * i
         if p["K_c"] > 0.0:
             phi = s["phi"]
             if sv != s["dir"] and sv != 0.0:
                 phi = -p["d_clutch"]  # the other clutch takes over, fully released
-            i = self._current(v_s, R_tot)
             F = (p["K_c"] * phi + p["C_c"] * (u - v_s)) if phi > 0.0 else 0.0
-            return sv * max(F, 0.0), i, self.n * v_s, R * i
+            sgn = sv if sv != 0.0 else s["dir"]  # at rest the wound-up clutch still pushes
+            i, V = self._electrical(v_s, R, R_tot)
+            return sgn * max(F, 0.0), i, self.n * v_s, V
         if u >= v_s and u > 0.0:
             # Engaged (or engaging: the rotating side is brought up to u).
-            if v == s["v_prev"]:
-                a = s["a_fly"]  # after a step with this input: the jump it applied
-            else:
-                h = s["h_prev"]
-                a = (u - v_s) / h if h > 0.0 else 0.0
-            i = self._current(u, R_tot)
-            F = self.m_s * a + self.n * p["k_t"] * i / self.eta + p["f_10"]
-            return sv * F, i, self.n * u, R * i
-        i = self._current(v_s, R_tot)
-        return 0.0, i, self.n * v_s, R * i
+            i, V = self._electrical(u, R, R_tot)
+            F = self.n * p["k_t"] * i / self.eta + p["f_10"]
+            return sv * F, i, self.n * u, V
+        i, V = self._electrical(v_s, R, R_tot)
+        return 0.0, i, self.n * v_s, V
 
     def _gen_split(self, R, R_tot, int_i2, P_shaft_i):
         p = self.p
         E_gear = (1.0 / self.eta - 1.0) * p["k_t"] * P_shaft_i
         E_conv = (p["k_t"] - p["k_e"]) * P_shaft_i
-        return R * int_i2, p["R_internal"] * int_i2 + E_gear + E_conv
+        # An open circuit (R = inf) carries no current: no energy into the load.
+        return (R * int_i2 if int_i2 else 0.0), p["R_internal"] * int_i2 + E_gear + E_conv
 
     # ------------------------------------------------------------------
     def _trans_step(self, h, v, R):
@@ -171,19 +243,8 @@ class _RectifierBase(AbsorberBase):
             return self._step_compliant(h, v, R)
         return self._step_general(h, v, R)
 
-    def _overrun(self, v0, T, c, m, f):
-        """Free deceleration ``m dv/dt = -c v - f`` over ``T``: (v(T), int v, int v^2)."""
-        a = c / m
-        vf = f / c
-        w = v0 + vf
-        e = math.exp(-a * T)
-        v1 = w * e - vf
-        int_v = w * (1.0 - e) / a - vf * T
-        int_v2 = (w * w * (1.0 - e * e) / (2.0 * a) - 2.0 * w * vf * (1.0 - e) / a
-                  + vf * vf * T)
-        return v1, int_v, int_v2
-
     def _step_ideal(self, h, v, R):
+        """Rigid clutches, ``L = 0``: every segment of the step in closed form."""
         p = self.p
         s = self.s
         R_tot = p["R_internal"] + R
@@ -192,43 +253,41 @@ class _RectifierBase(AbsorberBase):
         f = p["f_10"]
         u = abs(v)
         v0 = s["v_s"]
-        W_in = 0.0
+        J = 0.0  # impulse of the engaged clutch's force over the step [N s]
+        E_jump = 0.0
         int_v2 = 0.0
         int_v = 0.0
         t_lock = 0.0  # time spent locked to the input in this step
-        s["a_fly"] = 0.0
         if u >= v0 and u > 0.0:
-            W_in += 0.5 * m * (u * u - v0 * v0)  # bring the rotating side up to u
-            if s["h_prev"] > 0.0:
-                s["a_fly"] = (u - v0) / s["h_prev"]
+            # The clutch takes the rotating side up to u at the communication point: its
+            # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
+            J += m * (u - v0)
+            E_jump = 0.5 * m * (u - v0) ** 2
             t_lock = h
             v_end = u
         else:
             # Overrun; re-engage when v_s falls to u (closed form).
-            vf = f / c
-            if v0 + vf <= 0.0 or u + vf <= 0.0:
-                tau = math.inf
-            else:
-                tau = (m / c) * math.log((v0 + vf) / (u + vf))
+            tau = overrun_time(v0, u, c, m, f)
             T = min(tau, h)
-            v_end, iv, iv2 = self._overrun(v0, T, c, m, f)
-            if v_end < 0.0:  # friction stops it within the segment
-                T_stop = (m / c) * math.log((v0 + vf) / vf) if f > 0.0 else T
-                v_end, iv, iv2 = self._overrun(v0, min(T_stop, T), c, m, f)
+            T_stop = overrun_time(v0, 0.0, c, m, f)  # friction stops it (inf when f = 0)
+            if T_stop < T:
+                _, int_v, int_v2 = overrun(v0, T_stop, c, m, f)
                 v_end = 0.0
-            int_v += iv
-            int_v2 += iv2
+            else:
+                v_end, int_v, int_v2 = overrun(v0, T, c, m, f)
+                v_end = max(v_end, 0.0)
             if tau < h:
                 t_lock = h - tau
                 v_end = u
         if t_lock > 0.0:
-            W_in += (c * u * u + f * u) * t_lock
+            J += (c * u + f) * t_lock
             int_v += u * t_lock
             int_v2 += u * u * t_lock
-        g = self.n * p["k_e"] / R_tot  # i = g v_s
+        g = self._nke / R_tot  # i = g v_s
         E_load, E_loss = self._gen_split(R, R_tot, g * g * int_v2, self.n * g * int_v2)
         s["v_s"] = v_end
-        return W_in, E_load, E_loss + f * int_v, None
+        sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        return sv * J, E_load, E_loss + f * int_v + E_jump, None
 
     # ------------------------------------------------------------------
     def _step_general(self, h, v, R):
@@ -247,20 +306,31 @@ class _RectifierBase(AbsorberBase):
             phi = -p["d_clutch"]
         v_s = s["v_s"]
         i = s["i"]
-        s["a_fly"] = 0.0
+        if R_tot == math.inf and i != 0.0:  # open circuit: the current stops at once
+            acc[2] += 0.5 * p["L"] * i * i
+            i = 0.0
         if not compliant and u >= v_s and u > 0.0:
-            acc[0] += 0.5 * self.m_s * (u * u - v_s * v_s)
-            if s["h_prev"] > 0.0:
-                s["a_fly"] = (u - v_s) / s["h_prev"]
+            self._take_up(u, v_s, acc)
             v_s = u
         nsub = max(1, int(math.ceil(h / p["h_max"] - 1e-9)))
         hs = h / nsub
         for _ in range(nsub):
             phi, v_s, i = self._substep_general(phi, v_s, i, u, hs, R_tot, acc, compliant)
         s["phi"], s["v_s"], s["i"] = phi, v_s, i
+        sgn = sv if sv != 0.0 else s["dir"]  # the direction the clutch force acts in
         if sv != 0.0:
             s["dir"] = sv
-        return acc[0], acc[1], acc[2], None
+        return sgn * acc[0], acc[1], acc[2], None
+
+    def _take_up(self, u, v_s, acc):
+        """A rigid clutch takes the rotating side from ``v_s`` to ``u`` at once.
+
+        Its impulse ``m_s (u - v_s)`` acts at the input speed ``u``; the part
+        ``m_s (u - v_s)^2 / 2`` of its work that is not kinetic energy is lost.
+        """
+        dv = u - v_s
+        acc[0] += self.m_s * dv
+        acc[2] += 0.5 * self.m_s * dv * dv
 
     def _coefficients(self, mode, hs, R_tot):
         """Midpoint propagator of ``(phi, v_s)`` in ``mode`` over ``hs`` (``L = 0``, ``K_c > 0``).
@@ -303,7 +373,7 @@ class _RectifierBase(AbsorberBase):
         R_b = R_tot - R_int  # the load as the general path books it (may differ from R)
         u = abs(v)
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        W_in = 0.0
+        J_in = 0.0  # impulse of the clutch force (acting at u)
         E_load = 0.0
         E_loss = 0.0
         phi = s["phi"]
@@ -312,7 +382,6 @@ class _RectifierBase(AbsorberBase):
                 E_loss += half_K * phi * phi  # released wind-up of the old clutch
             phi = nd
         v_s = s["v_s"]
-        s["a_fly"] = 0.0
         key = (h, R_tot)
         cached = self._coef.find(key)
         if cached is None:
@@ -379,11 +448,12 @@ class _RectifierBase(AbsorberBase):
                     im = nke * vsm / R_tot
                     int_i2 = part * im * im
                     P_shaft_i = part * n * im * vsm
-                    E_load += R_b * int_i2
+                    if int_i2:  # (none in an open circuit, where R_b = inf)
+                        E_load += R_b * int_i2
                     E_loss += R_int * int_i2 + c_gear * P_shaft_i + dk * P_shaft_i
                     E_loss += part * f * vsm
                     if mode == 1:
-                        W_in += part * (K * phim + C_c * (u - vsm)) * u
+                        J_in += part * (K * phim + C_c * (u - vsm))
                         E_loss += part * C_c * (u - vsm) ** 2
                     phi = phi1
                     v_s = vs1
@@ -398,9 +468,10 @@ class _RectifierBase(AbsorberBase):
                 v_s = 0.0
         s["phi"] = phi
         s["v_s"] = v_s
+        sgn = sv if sv != 0.0 else s["dir"]
         if sv != 0.0:
             s["dir"] = sv
-        return W_in, E_load, E_loss, None
+        return sgn * J_in, E_load, E_loss, None
 
     def _mode(self, phi, v_s, u, compliant):
         """0 free, 1 engaged (compliant: phi > 0; rigid: locked at u), 2 free and clamped."""
@@ -446,7 +517,7 @@ class _RectifierBase(AbsorberBase):
                 elif compliant:
                     phi = -p["d_clutch"]
                 else:
-                    acc[0] += 0.5 * self.m_s * (u * u - v_s * v_s)  # input brings it to u
+                    self._take_up(u, v_s, acc)  # the input brings it to u
                     v_s = u
             rem -= part
         return phi, max(v_s, 0.0), i
@@ -455,13 +526,14 @@ class _RectifierBase(AbsorberBase):
         p = self.p
         m = self.m_s
         n = self.n
-        use_L = p["L"] > 0.0
+        use_L = p["L"] > 0.0 and R_tot < math.inf
         K = p["K_c"] if mode == 1 else 0.0
         C = p["C_c"] if mode == 1 else 0.0
         clamp = 0.0 if mode == 2 else 1.0
         if not compliant and mode == 1:
             # Locked rigid clutch: v_s held at u, only the current evolves.
-            A = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -R_tot / p["L"]]]
+            A = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0],
+                 [0.0, 0.0, -R_tot / p["L"] if use_L else 0.0]]
         elif use_L:
             A = [[0.0, -clamp, 0.0],
                  [K / m, -C / m, -n * p["k_t"] / (self.eta * m)],
@@ -479,7 +551,8 @@ class _RectifierBase(AbsorberBase):
         C = p["C_c"] if mode == 1 else 0.0
         f = p["f_10"] if z0[1] > 0.0 else 0.0
         if not compliant and mode == 1:
-            b = [0.0, 0.0, self.n * p["k_e"] * u / p["L"] if p["L"] > 0.0 else 0.0]
+            b = [0.0, 0.0, (self.n * p["k_e"] * u / p["L"]
+                            if p["L"] > 0.0 and R_tot < math.inf else 0.0)]
         else:
             clamp = 0.0 if mode == 2 else 1.0
             b = [clamp * u, (C * u - f) / self.m_s,
@@ -495,7 +568,7 @@ class _RectifierBase(AbsorberBase):
         phim = 0.5 * (z0[0] + z1[0])
         vsm = 0.5 * (z0[1] + z1[1])
         if p["L"] > 0.0:
-            im = 0.5 * (z0[2] + z1[2])
+            im = 0.5 * (z0[2] + z1[2])  # zero in an open circuit
         else:
             im = self.n * p["k_e"] * vsm / R_tot
         E_load, E_loss = self._gen_split(R, R_tot, hs * im * im, hs * self.n * im * vsm)
@@ -503,14 +576,14 @@ class _RectifierBase(AbsorberBase):
         acc[2] += E_loss
         f = p["f_10"] if z0[1] > 0.0 else 0.0
         if not compliant and mode == 1:
-            # Locked: the input supplies generator and friction power at speed u.
-            acc[0] += hs * (self.n * p["k_t"] * im / self.eta + f) * u
+            # Locked: the input supplies generator torque and friction at speed u.
+            acc[0] += hs * (self.n * p["k_t"] * im / self.eta + f)
             acc[2] += hs * f * u
             return
         acc[2] += hs * f * vsm
         if mode == 1:
             F_c = p["K_c"] * phim + p["C_c"] * (u - vsm)
-            acc[0] += hs * F_c * u
+            acc[0] += hs * F_c
             acc[2] += hs * p["C_c"] * (u - vsm) ** 2
 
 

@@ -23,12 +23,14 @@ def absorber_inputs(R_load_start):
     return (
         Var("x", "m", "Extension of the absorber from its static position", 0.0),
         Var("v", "m/s", "Rate of extension of the absorber (positive in rebound)", 0.0),
-        Var("R_load", "ohm", "External electrical load resistance", R_load_start,
-            min=0.0, strict_min=True),
+        Var("R_load", "ohm", "External electrical load resistance (inf: open circuit)",
+            R_load_start, min=0.0, strict_min=True, inf_ok=True),
         Var("R_jounce", "ohm",
-            "Load in jounce (v < 0) of the asymmetric circuit; 0 selects R_load", 0.0, min=0.0),
+            "Load in jounce (v < 0) of the asymmetric circuit; 0 selects R_load", 0.0, min=0.0,
+            inf_ok=True),
         Var("R_rebound", "ohm",
-            "Load in rebound (v > 0) of the asymmetric circuit; 0 selects R_load", 0.0, min=0.0),
+            "Load in rebound (v > 0) of the asymmetric circuit; 0 selects R_load", 0.0, min=0.0,
+            inf_ok=True),
     )
 
 

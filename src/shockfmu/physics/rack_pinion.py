@@ -73,6 +73,8 @@ def current_step(i0, e, R_tot, L, h):
     i1, int_i, int_i2 : float
         End current [A], integral of ``i`` [A s] and of ``i^2`` [A^2 s].
     """
+    if R_tot == math.inf:
+        return 0.0, 0.0, 0.0  # open circuit: no current (L's energy goes at the opening)
     i_ss = e / R_tot
     if L <= 0.0:
         return i_ss, i_ss * h, i_ss * i_ss * h
@@ -144,10 +146,16 @@ class RackPinionAbsorber(AbsorberBase):
         return 0.0
 
     def _current(self, v1, R_tot):
-        """Generator current: the state, or algebraic when L = 0."""
+        """Generator current: the state, or algebraic when L = 0 (none in an open circuit)."""
+        if R_tot == math.inf:
+            return 0.0
         if self.p["L"] > 0.0:
             return self.s["i"]
         return self.n * self.p["k_e"] * v1 / R_tot
+
+    def _voltage(self, i, R, speed):
+        """Load voltage [V]: ``R i``, or the EMF at generator speed ``speed`` [m/s] when open."""
+        return R * i if R < math.inf else self.n * self.p["k_e"] * speed
 
     def _trans_force(self, v, R):
         p = self.p
@@ -156,13 +164,13 @@ class RackPinionAbsorber(AbsorberBase):
         if self.rigid:
             i = self._current(v, R_tot)
             sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-            F = self.m1 * self._accel(v) + self.n * p["k_t"] * i / p["eta"] + p["f_10"] * sv
-            return F, i, self.n * v, R * i
+            F = self.n * p["k_t"] * i / p["eta"] + p["f_10"] * sv
+            return F, i, self.n * v, self._voltage(i, R, v)
         v1 = s["v1"]
         i = self._current(v1, R_tot)
         delta = self._delta(s["d"])
         F = p["K_b"] * delta + p["C_b"] * (v - v1) if delta != 0.0 else 0.0
-        return F, i, self.n * v1, R * i
+        return F, i, self.n * v1, self._voltage(i, R, v1)
 
     # ------------------------------------------------------------------
     def _trans_step(self, h, v, R):
@@ -173,7 +181,7 @@ class RackPinionAbsorber(AbsorberBase):
     def _gen_split(self, R, R_tot, int_i2, P_shaft_i):
         """Split generator energies: load, copper, gear and conversion terms."""
         p = self.p
-        E_load = R * int_i2
+        E_load = R * int_i2 if int_i2 else 0.0  # an open circuit carries nothing
         E_cu = p["R_internal"] * int_i2
         # P_shaft_i = integral of n * i * v_1 [A m]
         E_gear = (1.0 / p["eta"] - 1.0) * p["k_t"] * P_shaft_i
@@ -186,14 +194,18 @@ class RackPinionAbsorber(AbsorberBase):
         R_tot = p["R_internal"] + R
         e = self.n * p["k_e"] * v
         i1, int_i, int_i2 = current_step(s["i"], e, R_tot, p["L"], h)
+        E_open = 0.5 * p["L"] * s["i"] ** 2 if R_tot == math.inf else 0.0
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        W_jump = 0.5 * self.m1 * (v * v - s["v_prev"] ** 2)
-        W_gen = self.n * p["k_t"] / p["eta"] * v * int_i
-        W_f10 = p["f_10"] * sv * v * h
+        # The reflected inertia moves with the input: its jump's impulse acts at v.
+        dv = v - s["v_prev"]
+        J_jump = self.m1 * dv
+        J_gen = self.n * p["k_t"] / p["eta"] * int_i
+        J_f10 = p["f_10"] * sv * h
         E_load, E_loss = self._gen_split(R, R_tot, int_i2, self.n * v * int_i)
         if p["L"] > 0.0:
             s["i"] = i1
-        return W_jump + W_gen + W_f10, E_load, E_loss + W_f10, None
+        return (J_jump + J_gen + J_f10, E_load,
+                E_loss + J_f10 * v + 0.5 * self.m1 * dv * dv + E_open, None)
 
     def _mode(self, d):
         B = self.p["B"]
@@ -205,7 +217,7 @@ class RackPinionAbsorber(AbsorberBase):
         K = p["K_b"] if mode else 0.0
         C = p["C_b"] if mode else 0.0
         n = self.n
-        if p["L"] > 0.0:
+        if p["L"] > 0.0 and R_tot < math.inf:
             A = [[0.0, -1.0, 0.0],
                  [K / m1, -C / m1, -n * p["k_t"] / (p["eta"] * m1)],
                  [0.0, n * p["k_e"] / p["L"], -R_tot / p["L"]]]
@@ -218,11 +230,14 @@ class RackPinionAbsorber(AbsorberBase):
         p = self.p
         s = self.s
         R_tot = p["R_internal"] + R
-        use_L = p["L"] > 0.0
+        use_L = p["L"] > 0.0 and R_tot < math.inf
+        acc = [0.0, 0.0, 0.0]  # impulse J, E_load, E_loss
+        if p["L"] > 0.0 and not use_L:  # open circuit: the current stops at once
+            acc[2] += 0.5 * p["L"] * s["i"] ** 2
+            s["i"] = 0.0
         nsub = max(1, int(math.ceil(h / p["h_max"] - 1e-9)))
         hs = h / nsub
         z = [s["d"], s["v1"], s["i"]] if use_L else [s["d"], s["v1"]]
-        acc = [0.0, 0.0, 0.0]  # W_in, E_load, E_loss
         for _ in range(nsub):
             rem = hs
             guard = 0
@@ -277,20 +292,22 @@ class RackPinionAbsorber(AbsorberBase):
         edge = p["B"] * mode
         K = p["K_b"] if mode else 0.0
         C = p["C_b"] if mode else 0.0
-        # Friction cannot reverse the driven part: stop it and book its energy as loss.
-        extra = 0.0
-        if mode == 0 and sv1 != 0.0 and z1[1] * sv1 < 0.0:
-            extra = 0.5 * self.m1 * z1[1] ** 2
-            z1[1] = 0.0
         dm = 0.5 * (z[0] + z1[0])
         v1m = 0.5 * (z[1] + z1[1])
         if len(z) == 3:
             im = 0.5 * (z[2] + z1[2])
         else:
             im = self.n * p["k_e"] * v1m / R_tot
+        # Friction cannot reverse the driven part: stop it and book its energy as loss.
+        # (After the midpoint values: the midpoint rule's energy balance holds for the
+        # propagated end state, and the stop then takes its kinetic energy.)
+        extra = 0.0
+        if mode == 0 and sv1 != 0.0 and z1[1] * sv1 < 0.0:
+            extra = 0.5 * self.m1 * z1[1] ** 2
+            z1[1] = 0.0
         F_i = (K * (dm - edge) + C * (v - v1m)) if mode else 0.0
         R = R_tot - p["R_internal"]
-        acc[0] += hs * F_i * v
+        acc[0] += hs * F_i
         E_load, E_loss = self._gen_split(R, R_tot, hs * im * im, hs * self.n * im * v1m)
         acc[1] += E_load
         acc[2] += (E_loss + hs * C * (v - v1m) ** 2 + hs * p["f_10"] * sv1 * v1m + extra)

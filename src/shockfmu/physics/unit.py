@@ -81,13 +81,14 @@ class Var:
     max: float | None = None
     depends_on: tuple = ()
     strict_min: bool = False
+    inf_ok: bool = False  # +inf admissible (an open circuit's resistance)
 
     def check(self, value, where=""):
         """Return ``None`` when ``value`` is admissible, else a message."""
         v = value
         if not isinstance(v, (int, float)) or isinstance(v, bool):
             return f"{self.name} = {v!r}{where}: must be a number [{self.unit}]"
-        if math.isnan(v) or math.isinf(v):
+        if math.isnan(v) or (math.isinf(v) and not (self.inf_ok and v > 0.0)):
             return f"{self.name} = {v}{where}: must be finite [{self.unit}]"
         if self.min is not None:
             if self.strict_min and not v > self.min:
@@ -174,7 +175,7 @@ def check_inputs(spec, values, t):
     for var, v in zip(spec, values):
         lo = var.min
         hi = var.max
-        if (v == v and v != INF and v != -INF
+        if (v == v and (v != INF or var.inf_ok) and v != -INF
                 and (lo is None or (v > lo if var.strict_min else v >= lo))
                 and (hi is None or v <= hi)):
             continue

@@ -30,5 +30,5 @@ class ViscousAbsorber(AbsorberBase):
 
     def _trans_step(self, h, v, R):
         c = self.p["c_rebound"] if v > 0.0 else self.p["c_jounce"]
-        W = c * v * v * h
-        return W, 0.0, W, None
+        J = c * v * h
+        return J, 0.0, J * v, None

@@ -85,13 +85,14 @@ def test_identify_prediction_is_the_core(variant, effect):
     p, i = calibrate.fmu_start(variant, effects, phys, META, [rec])
     F_id = calibrate.predict(variant, p, i, rec)["F"]
     F_core = by_hand(variant, p, i, rec)
-    span = float(np.ptp(F_core))
+    span = float(np.ptp(F_core[calibrate.SETTLE:]))  # without the first step from rest
     assert span > 0
     assert np.max(np.abs(F_id - F_core)) <= RTOL * span
     if effect is not None:
         p0, i0 = calibrate.fmu_start(variant, (), BASE[variant], META, [rec])
         F0 = calibrate.predict(variant, p0, i0, rec)["F"]
-        assert np.max(np.abs(F_id - F0)) > 0.01 * span, "the effect does not act in the core"
+        d = np.abs(F_id - F0)[calibrate.SETTLE:]
+        assert np.max(d) > 0.01 * span, "the effect does not act in the core"
 
 
 @pytest.mark.parametrize("variant", ["rack_pinion", "mmr", "ball_screw_mmr"])

@@ -210,6 +210,19 @@ def fmu_start(variant, effects, phys, meta, records):
     return p, inputs
 
 
+#: samples at the start of a record left out of every fit and error: the core starts at
+#: rest, so its first step takes the whole jump to the measured velocity (an impulse
+#: ``m v_1`` over one step)
+SETTLE = 2
+
+
+def settled(rec):
+    """Mask of the samples after the core's first step from rest (see ``SETTLE``)."""
+    m = np.ones(len(rec), bool)
+    m[:SETTLE] = False
+    return m
+
+
 def predict(variant, params, inputs, rec):
     """Force and voltage of the core along one record.
 
@@ -290,7 +303,7 @@ def refine(variant, effects, params, inputs, records, masks, weights, names=None
     for r, m in zip(records, masks):
         n = min(len(r), REFINE_SAMPLES)
         recs.append(_prefix(r, n))
-        ms.append(m[:n])
+        ms.append(m[:n] & settled(r)[:n])
     p0, i0 = dict(params), dict(inputs)
     signed = [k in SIGNED for k in names]
     scale = []
@@ -361,6 +374,7 @@ def nrmse(records, preds, masks, ch):
         y = _signals(r)[ch]
         if y is None:
             return None
+        m = m & settled(r)
         e = p[ch][m] - y[m]
         num += float(e @ e)
         den += float(y[m] @ y[m])

@@ -107,8 +107,8 @@ def check_fmu(rep, ssv_path):
     Returns
     -------
     dict
-        ``force_nrmse`` of the FMU against the measured force (all samples but
-        the first, pooled) and ``max_deviation`` from identify's extended
+        ``force_nrmse`` of the FMU against the measured force (pooled, without
+        the first step from rest) and ``max_deviation`` from identify's extended
         prediction, as a fraction of the force range.
     """
     import numpy as np
@@ -116,6 +116,7 @@ def check_fmu(rep, ssv_path):
     from shockfmu.errors import DataError
     from shockfmu.fmu import hosts
     from shockfmu.fmu.build import ensure_built
+    from shockfmu.identify.calibrate import SETTLE
     from shockfmu.identify.ssv import read_ssv
 
     fmu = ensure_built([rep.variant])[rep.variant]
@@ -133,10 +134,11 @@ def check_fmu(rep, ssv_path):
         for k, val in inputs.items():
             series[k] = [val] * (len(rec) - 1)
         F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], float(h[0]), parameters=vals)["F"])
-        y = rec.force[1:]
+        dev = max(dev, float(np.max(np.abs(F - pred["F"][1:]))) / float(np.ptp(rec.force)))
+        F = F[SETTLE - 1:]  # from rest: the first step takes the jump to the measured speed
+        y = rec.force[SETTLE:]
         num += float((F - y) @ (F - y))
         den += float(y @ y)
-        dev = max(dev, float(np.max(np.abs(F - pred["F"][1:]))) / float(np.ptp(rec.force)))
     return {"force_nrmse": math.sqrt(num / den), "max_deviation": dev}
 
 

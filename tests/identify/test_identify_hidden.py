@@ -17,12 +17,25 @@ import identify_cases as cases
 from shockfmu.identify import identify
 
 REL = 0.2
-#: mmr effects whose model uses the compliant clutch of the core (not its ideal clutch)
-RIGID_CLUTCH_FREE = ("clutch_engagement_lag", "compliance")
+#: The gain is measured with the FMU's core. Its rigid clutch books the flywheel's
+#: take-up as one step's impulse where the truth model spreads it over the engagement:
+#: 0.033 held-out force NRMSE on clean rectifier data at 500 Hz (0.028 at 1 kHz), 6x the
+#: noise floor of 0.005. The weak viscous friction (150 N s/m) is named, but its gain
+#: stops at 0.34 (0.49 at 1 kHz).
+SHORT = {("mmr", "viscous_friction", "weak"):
+         "core's rigid-clutch take-up floor (0.033 NRMSE) caps the gain at 0.34"}
 
 
-@pytest.mark.parametrize("variant,effect,strength", cases.CASES,
-                         ids=[f"{v}-{e}-{s}" for v, e, s in cases.CASES])
+def _params():
+    out = []
+    for v, e, s in cases.CASES:
+        reason = SHORT.get((v, e, s))
+        marks = [pytest.mark.xfail(reason=reason, strict=True)] if reason else []
+        out.append(pytest.param(v, e, s, marks=marks, id=f"{v}-{e}-{s}"))
+    return out
+
+
+@pytest.mark.parametrize("variant,effect,strength", _params())
 def test_hidden_effect_is_found(tmp_path, variant, effect, strength):
     path, expect = cases.make(str(tmp_path), variant, effect, strength)
     rep = identify([path])
@@ -31,14 +44,7 @@ def test_hidden_effect_is_found(tmp_path, variant, effect, strength):
     assert rep.effects[0] == effect
     for name, value in expect.items():
         assert top.parameters[name] == pytest.approx(value, rel=REL), (name, top.parameters)
-    gain = rep.gain["force_nrmse_reduction"]
-    if gain < 0.5 and variant == "mmr" and effect not in RIGID_CLUTCH_FREE:
-        # The gain is measured with the FMU's core. Its ideal (rigid) clutch reports no
-        # inertia force while the clutch re-engages within a step, which it does at every
-        # sample of a decelerating stroke: about 0.19-0.25 force NRMSE on clean data
-        # where the noise floor is 0.005 (the lead's issue 8 fixes this path).
-        pytest.xfail(f"mmr ideal-clutch force of the core (issue 8): gain {gain:.2f}")
-    assert gain >= 0.5, rep.to_dict()["gain"]
+    assert rep.gain["force_nrmse_reduction"] >= 0.5, rep.to_dict()["gain"]
 
 
 @pytest.mark.parametrize("variant", ["rack_pinion", "mmr"])

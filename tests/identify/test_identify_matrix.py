@@ -4,7 +4,7 @@ Each case varies the rig: displacement noise 1-10 um RMS, force noise 0.5-1 %
 of RMS, sampling 500 Hz to 5 kHz, sine, multisine or band-limited random
 motion, reflected inertia 3-253 kg (rack-pinion: ``m_rack = 3 kg`` plus the
 driven mass; thesis Table 2.1 gives 253 kg) and 3-300 kg (rectifier
-flywheel), every rack-pinion effect at a weak or strong size, clean data,
+flywheel, ``m_s``), every rack-pinion effect at a weak or strong size, clean data,
 and two effects at once. The truth generator (``identify_truth.py``) is
 integrated with ``solve_ivp`` from the thesis equations and shares no code
 with ``shockfmu``.
@@ -59,10 +59,28 @@ CASES = {
     "offset+coulomb-multisine-1k": ("rack_pinion", "multisine", 1000, 5e-6, 0.005, None,
                                     {"F_offset": 60.0, "F_c": 60.0},
                                     ("force_offset", "coulomb_friction")),
+    # motion rectifier: flywheel m_s with generator damping c_g (tau = m_s / c_g = 50 ms)
+    "mmr-clean-multisine-2k-300kg": ("mmr", "multisine", 2000, 3e-6, 0.01, 300.0,
+                                     {"c_g": 6000.0}, ()),
+    "mmr-clean-random-1k-3kg": ("mmr", "random", 1000, 5e-6, 0.005, 3.0, {"c_g": 100.0}, ()),
+    "mmr-clutch-lag-sine-1k": ("mmr", "sine", 1000, 5e-6, 0.005, 50.0,
+                               {"d_clutch": 0.5e-3, "K_c": 1e6}, ("clutch_engagement_lag",)),
+    "mmr-inductance-45mH-multisine-1k": ("mmr", "multisine", 1000, 5e-6, 0.005, 50.0,
+                                         {"L": 0.045}, ("inductance",)),
 }
 
 
 def make(folder, variant, kind, fs, sx, sF, m1, extra):
+    if variant == "mmr":
+        T = 4.0
+        mo = {"sine": lambda: tr.Motion(3.0, 0.005, t_ramp=0.3),
+              "multisine": lambda: tr.Tones.multisine(1.5, 0.008, n=3, seed=4),
+              "random": lambda: tr.Tones.random(1.0, 5.0, 0.006, seed=5)}[kind]()
+        t = np.arange(0.0, T, 1.0 / fs)
+        F, V = tr.mmr(t, mo, dict(cases.MMR, m_s=m1, **extra))
+        meta = {"variant": "mmr", "R_internal": 0.8, "R_external": 1.0}
+        return tr.write_case(folder, "case", t, mo, F, V, seed=3, noise_x=sx, noise_F=sF,
+                             meta=meta)
     T = 6.0 if kind != "random" else 8.0
     mo = motion(kind, T)
     t = np.arange(0.0, T, 1.0 / fs)

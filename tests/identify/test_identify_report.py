@@ -26,8 +26,9 @@ def test_cli_exit_status(run):
 def test_report_json_schema(run):
     with open(os.path.join(run[1], "report.json")) as fh:
         d = json.load(fh)
-    assert set(d) == {"variant", "noise", "default_fmu", "baseline", "findings", "extended",
-                      "gain"}
+    assert set(d) == {"variant", "noise", "default_fmu", "baseline", "findings", "verdict",
+                      "extended", "gain"}
+    assert d["verdict"] == "coulomb_friction"
     assert d["variant"] == "rack_pinion"
     assert set(d["noise"]) == {"displacement_std", "force_std", "voltage_std", "current_std",
                                "force_nrmse_floor", "voltage_nrmse_floor"}
@@ -37,7 +38,9 @@ def test_report_json_schema(run):
     assert d["default_fmu"]["metrics"]["force_nrmse"] > 0.3
     assert set(d["baseline"]) == {"parameters", "inputs", "metrics", "screening"}
     assert set(d["baseline"]["metrics"]) == {"force_nrmse", "voltage_nrmse"}
-    assert set(d["extended"]) == {"effects", "parameters", "inputs", "metrics", "screening"}
+    assert set(d["extended"]) == {"effects", "parameters", "inputs", "metrics", "screening",
+                                  "rejected_by_core"}
+    assert d["extended"]["rejected_by_core"] == []
     assert set(d["gain"]) == {"force_nrmse_reduction", "voltage_nrmse_reduction"}
     for f in d["findings"]:
         assert set(f) == {"effect", "score", "evidence", "parameters", "metrics", "gain"}

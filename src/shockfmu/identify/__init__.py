@@ -17,12 +17,14 @@ Examples
 'backlash'
 """
 
+import math
+
 import numpy as np
 
 from shockfmu.errors import DataError
 from shockfmu.identify import calibrate as _cal
 from shockfmu.identify.data import load
-from shockfmu.identify.fit import train_masks
+from shockfmu.identify.fit import PENALTY, combined, train_masks
 from shockfmu.identify.noise import floors
 from shockfmu.identify.fit import evaluate as _evaluate, fit as _fit
 from shockfmu.identify.models import Context, Model
@@ -87,7 +89,11 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     else:
         ext_full = base_full
         ext_eval = base_eval
-    calib = calibrate_core(variant, records, meta, base_eval, ext_eval, effects)
+    calib = calibrate_core(variant, records, meta, base_eval, ext_eval, effects,
+                           PENALTY if penalty is None else penalty)
+    if calib["rejected"]:
+        effects = []
+        ext_full, ext_eval = base_full, base_eval
     rep = Report(variant=variant, records=records, ctx=ctx, base_eval=base_eval,
                  base_full=base_full, ranked=ranked, effects=effects, ext_eval=ext_eval,
                  ext_full=ext_full, calib=calib)
@@ -96,7 +102,7 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     return rep
 
 
-def calibrate_core(variant, records, meta, base_eval, ext_eval, effects):
+def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty=PENALTY):
     """The baseline and the extended model as FMU parameter sets, refined with the core.
 
     Returns
@@ -104,7 +110,15 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects):
     dict
         ``noise`` (:func:`~shockfmu.identify.noise.floors`), ``default``,
         ``baseline`` and ``extended``, each with ``params``, ``inputs``,
-        ``preds`` (per record) and held-out ``metrics``; ``masks`` (training).
+        ``preds`` (per record) and held-out ``metrics``; ``masks`` (training);
+        ``rejected``: the screening's effects when they do not pay in the FMU's
+        core (``extended`` is then the baseline).
+
+    Notes
+    -----
+    The effects the screening found must pay again with the core: the held-out
+    combined NRMSE (force and voltage) must fall by more than ``penalty`` per
+    refined parameter, ``ln(e_base / e_ext) > k penalty``, else none is kept.
     """
     masks = train_masks(records)
     held = [~m for m in masks]
@@ -133,4 +147,13 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects):
         preds = [_cal.predict(variant, p, i, r) for r in records]
         out[key] = {"params": p, "inputs": i, "preds": preds,
                     "metrics": _cal.metrics(records, preds, held)}
+    out["rejected"] = []
+    if effects:
+        b = combined(out["baseline"]["metrics"])
+        e = combined(out["extended"]["metrics"])
+        k = (len(_cal.refined_names(variant, tuple(effects), p, i, records))
+             - len(_cal.refined_names(variant, (), p, i, records)))
+        if not (b > 0 and e > 0 and math.log(b / e) > max(k, 1) * penalty):
+            out["rejected"] = list(effects)
+            out["extended"] = out["baseline"]
     return out

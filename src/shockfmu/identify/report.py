@@ -52,7 +52,9 @@ class Report:
 
     @property
     def verdict(self):
-        """Top-ranked effect, ``"none"`` when no effect pays."""
+        """Top-ranked effect, ``"none"`` when no effect pays (also in the FMU's core)."""
+        if not self.effects:
+            return "none"
         return self.ranked[0].effect if self.ranked else "none"
 
     @property
@@ -94,7 +96,9 @@ class Report:
                           "metrics": dict(c_.metrics),
                           "gain": _gains(self.base_eval.metrics, c_.metrics)}
                          for c_ in self.ranked],
+            "verdict": self.verdict,
             "extended": {"effects": list(self.effects), "parameters": ep, "inputs": ei,
+                         "rejected_by_core": list(c.get("rejected", [])),
                          "metrics": dict(c["extended"]["metrics"]),
                          "screening": _clean(self.ext_full.parameters)},
             "gain": self.gain,
@@ -116,7 +120,10 @@ class Report:
         if "F" in conc:
             lines.append(f"default FMU: {describe_concentration(conc, 'F')}")
         top = self.ranked[0]
-        if top.effect == "none":
+        if self.calib.get("rejected"):
+            lines.append(f"{self.variant}: the baseline is enough; {top.effect} pays in the "
+                         "screening fit but not in the FMU's core (verdict: none)")
+        elif top.effect == "none" or not self.effects:
             lines.append(f"{self.variant}: the baseline is enough; no effect pays "
                          "for its parameters on held-out data (verdict: none)")
         else:

@@ -3,14 +3,26 @@
 ``report.json`` schema::
 
     {"variant": ...,
-     "baseline": {"parameters": {...}, "metrics": {"force_nrmse": x, "voltage_nrmse": y}},
-     "findings": [{"effect": ..., "score": s, "evidence": ..., "parameters": {...}}, ...],
-     "extended": {"effects": [...], "parameters": {...}, "metrics": {...}},
+     "noise": {"displacement_std", "force_std", "voltage_std", "current_std",
+               "force_nrmse_floor", "voltage_nrmse_floor"},
+     "default_fmu": {"parameters": {...}, "inputs": {...}, "metrics": {...},
+                     "residual": ["where the force residual sits", ...]},
+     "baseline": {"parameters": {...}, "inputs": {...}, "metrics": {...},
+                  "screening": {...}},
+     "findings": [{"effect", "score", "evidence", "parameters", "metrics",
+                   "gain": {"force": r, "voltage": q}}, ...],
+     "verdict": effect or "none",
+     "extended": {"effects": [...], "parameters": {...}, "inputs": {...}, "metrics": {...},
+                  "screening": {...}, "rejected_by_core": [...]},
      "gain": {"force_nrmse_reduction": r, "voltage_nrmse_reduction": q}}
 
-Findings are ranked best first; ``none`` marks the point below which no
-effect pays. Metrics are held-out NRMSEs (``null`` for an absent signal);
-a reduction is ``1 - NRMSE_extended / NRMSE_baseline``.
+``parameters`` and ``inputs`` are FMU parameters and input start values that
+differ from the FMU's defaults (what the ``.ssv`` holds); ``metrics`` are
+held-out NRMSEs of the FMU's core with them (``default_fmu``: all samples),
+``null`` for an absent signal. ``screening`` and the findings' parameters are
+those of the fast screening fit that ranks the effects. Findings are ranked
+best first; ``none`` marks the point below which no effect pays. A reduction
+is ``1 - NRMSE_extended / NRMSE_baseline``.
 """
 
 import html
@@ -83,11 +95,16 @@ class Report:
         dp, di = self.fmu_parameters("default")
         conc = concentration(self.records, _by_channel(c["default"]["preds"], self.records),
                              self.ctx)
+        residual = [describe_concentration(conc, ch) for ch in conc]
+        lag = phase_lag(self.records, c["default"]["preds"], self.ctx.f_dom)
+        if lag is not None:
+            residual.append(f"the force lags the data by {1e3 * lag:.1f} ms" if lag >= 0
+                            else f"the force leads the data by {-1e3 * lag:.1f} ms")
         return {
             "variant": self.variant,
             "noise": dict(c["noise"]),
             "default_fmu": {"parameters": dp, "inputs": di, "metrics": c["default"]["metrics"],
-                            "residual": [describe_concentration(conc, ch) for ch in conc]},
+                            "residual": residual},
             "baseline": {"parameters": bp, "inputs": bi,
                          "metrics": dict(c["baseline"]["metrics"]),
                          "screening": _clean(self.base_full.parameters)},
@@ -145,12 +162,11 @@ class Report:
             json.dump(self.to_dict(), fh, indent=1)
         params, inputs = self.fmu_parameters("extended")
         params.update(inputs)
-        unmapped = []
         write_ssv(os.path.join(out, f"{self.variant}.ssv"), params, self.variant,
                   name=f"identified {self.variant}: baseline"
                   + "".join(f" + {e}" for e in self.effects))
         plots = self._plots(out)
-        self._html(out, plots, unmapped)
+        self._html(out, plots)
 
     def _series(self):
         """Held-out-style predictions (training fit, all samples) of baseline and extended."""
@@ -220,7 +236,7 @@ class Report:
                 files.append((r.name, label, fn))
         return files
 
-    def _html(self, out, plots, unmapped):
+    def _html(self, out, plots):
         d = self.to_dict()
         e = html.escape
         conc = concentration(self.records, self._series()[0], self.ctx)
@@ -229,14 +245,17 @@ class Report:
             f"<td>{e(f['evidence'])}</td><td>{e(_fmt_params(f['parameters']))}</td></tr>"
             for i, f in enumerate(d["findings"]))
         met = "".join(
-            f"<tr><td>{k}</td><td>{_f(d['baseline']['metrics'].get(k))}</td>"
-            f"<td>{_f(d['extended']['metrics'].get(k))}</td></tr>"
+            f"<tr><td>{k}</td><td>{_f(d['default_fmu']['metrics'].get(k))}</td>"
+            f"<td>{_f(d['baseline']['metrics'].get(k))}</td>"
+            f"<td>{_f(d['extended']['metrics'].get(k))}</td>"
+            f"<td>{_f(d['noise'].get(k.split('_')[0] + '_nrmse_floor'))}</td></tr>"
             for k in ("force_nrmse", "voltage_nrmse"))
         where = "".join(f"<li>{e(describe_concentration(conc, ch))}</li>" for ch in conc)
         imgs = "".join(f"<h3>{e(n)}: {e(l)}</h3><img src='{e(f)}' alt='{e(l)} of {e(n)}'>"
                        for n, l, f in plots)
-        um = ("<p>Not written to the parameter set (constants unknown): "
-              + e(", ".join(unmapped)) + "</p>") if unmapped else ""
+        um = ("<p>FMU parameters and inputs of the extended model (the <code>.ssv</code>): "
+              + e(_fmt_params({**d['extended']['parameters'], **d['extended']['inputs']}))
+              + "</p>")
         page = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>shockfmu identify: {e(self.variant)}</title>
 <style>body{{font-family:sans-serif;max-width:1150px;margin:auto}}
@@ -246,7 +265,8 @@ vertical-align:top;font-size:90%}}</style></head><body>
 <p>Files: {e(', '.join(r.name for r in self.records))}.</p>
 <pre>{e(self.summary())}</pre>
 <h2>Held-out metrics (NRMSE = RMS error / RMS signal)</h2>
-<table><tr><th>metric</th><th>baseline</th><th>extended</th></tr>{met}</table>
+<table><tr><th>metric</th><th>default FMU (all samples)</th><th>baseline</th><th>extended</th>
+<th>noise floor</th></tr>{met}</table>
 <h2>Where the baseline residual concentrates</h2><ul>{where}</ul>
 <h2>Candidates, ranked</h2>
 <table><tr><th>#</th><th>effect</th><th>score</th><th>evidence</th><th>parameters</th></tr>
@@ -259,6 +279,28 @@ vertical-align:top;font-size:90%}}</style></head><body>
 """
         with open(os.path.join(out, "report.html"), "w") as fh:
             fh.write(page)
+
+
+def phase_lag(records, preds, f_dom):
+    """Time [s] by which predicted force lags the measured one (cross-correlation peak
+    within a quarter period, parabolic refinement), or ``None`` without force."""
+    if records[0].force is None:
+        return None
+    r, p = records[0], preds[0]["F"]
+    dt = float(np.median(np.diff(r.t)))
+    y = r.force - r.force.mean()
+    q = p - p.mean()
+    kmax = max(1, int(0.25 / max(f_dom, 1e-9) / dt))
+    kmax = min(kmax, len(y) // 4)
+    lags = np.arange(-kmax, kmax + 1)
+    cc = np.array([float(np.dot(q[max(0, k):len(q) + min(0, k)],
+                                y[max(0, -k):len(y) - max(0, k)])) for k in lags])
+    j = int(np.argmax(cc))
+    frac = 0.0
+    if 0 < j < len(cc) - 1:
+        den = cc[j - 1] - 2 * cc[j] + cc[j + 1]
+        frac = 0.5 * (cc[j - 1] - cc[j + 1]) / den if den != 0 else 0.0
+    return float((lags[j] + frac) * dt)
 
 
 def _gains(m0, m1):

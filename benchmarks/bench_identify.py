@@ -4,11 +4,14 @@ Synthesises a rack-pinion absorber record (thesis Table 2.1 constants:
 m_eq = 253 kg, C_eq = 3623 N s/m, two-tone motion, 60 N of Coulomb
 friction hidden in it, seeded noise), then times in one process
 
-* a baseline-only fit (``F = m_eq a + C_eq v``, held-out evaluation), and
-* the full identification (every candidate, the extended model, no files).
+* a baseline-only screening fit (``F = m_eq a + C_eq v``, held-out evaluation), and
+* the full identification (noise estimate, spectral derivatives, the default
+  FMU's error, every candidate, the extended model, both calibrated through
+  the FMU's physics core, no files).
 
-Prints both CPU times and their ratio. The issue asks for the full run to
-take under a minute on a 2-core machine.
+Prints both CPU times and their ratio. Issue 9 asks for the full run on
+60 s of 1 kHz data to take under 60 s on one core
+(``taskset -c 0 python benchmarks/bench_identify.py``).
 
 Run: ``python benchmarks/bench_identify.py [--seconds 60] [--rate 1000]``
 """

@@ -1,11 +1,13 @@
 """Real data: the magnetorheological damper of ``shared/data/mr-damper``.
 
-Measured verdict, file by file (viscous baseline ``F = c v``): the force
-offset is ranked first (load-cell offset and gas preload, 126-140 N) and
-the extended model adds Dahl hysteresis (the MR yield force, 48-160 N);
-held-out force NRMSE falls from 0.56-0.91 to 0.05-0.08, a reduction of
-0.86-0.92 (the least, 0.861, on ensaio1_2_2). The margin pinned here is
-0.8. The files are read from ``../shared/data`` beside the repository.
+Measured verdict, file by file (viscous baseline ``F = c v``, calibrated as the
+viscous FMU's ``c_rebound = c_jounce``): the force offset is ranked first
+(load-cell offset and gas preload, 124-139 N) and the extended model adds Dahl
+hysteresis (the MR yield force, 47-186 N), on three files also a little Coulomb
+friction and a 3-5 ms sensor delay; the held-out force NRMSE of the FMU's core
+falls from 0.56-0.91 to 0.054-0.096, a reduction of 0.83-0.92 (the least,
+0.834, on ensaio1_2_2). The margin pinned here is 0.8. The files are read from
+``../shared/data`` beside the repository.
 """
 
 import os

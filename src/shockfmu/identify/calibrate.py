@@ -329,6 +329,8 @@ def refine(variant, effects, params, inputs, records, masks, weights, names=None
         if p.get("F_s", 0.0) < p.get("F_c", 0.0) and "stribeck_friction" not in effects:
             p["F_s"] = 0.0
         p["t_delay"] = min(p["t_delay"], 1.0)
+        if variant == "viscous" and "asymmetric_damping" not in effects:
+            p["c_jounce"] = p["c_rebound"]  # one damping coefficient both ways
         return p, i
 
     def resid(u):

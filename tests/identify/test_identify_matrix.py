@@ -63,6 +63,10 @@ CASES = {
     "mmr-clean-multisine-2k-300kg": ("mmr", "multisine", 2000, 3e-6, 0.01, 300.0,
                                      {"c_g": 6000.0}, ()),
     "mmr-clean-random-1k-3kg": ("mmr", "random", 1000, 5e-6, 0.005, 3.0, {"c_g": 100.0}, ()),
+    # the clean rectifier case (3 Hz), and the same bench read as a ball screw
+    "mmr-clean-sine-3Hz-1k": ("mmr", "sine", 1000, 5e-6, 0.005, 50.0, {}, ()),
+    "ball_screw-coulomb-sine-3Hz-1k": ("ball_screw_mmr", "sine", 1000, 5e-6, 0.005, 50.0,
+                                       {"F_c": 20.0}, ("coulomb_friction",)),
     "mmr-clutch-lag-sine-1k": ("mmr", "sine", 1000, 5e-6, 0.005, 50.0,
                                {"d_clutch": 0.5e-3, "K_c": 1e6}, ("clutch_engagement_lag",)),
     "mmr-inductance-45mH-multisine-1k": ("mmr", "multisine", 1000, 5e-6, 0.005, 50.0,
@@ -71,14 +75,14 @@ CASES = {
 
 
 def make(folder, variant, kind, fs, sx, sF, m1, extra):
-    if variant == "mmr":
+    if variant in ("mmr", "ball_screw_mmr"):
         T = 4.0
         mo = {"sine": lambda: tr.Motion(3.0, 0.005, t_ramp=0.3),
               "multisine": lambda: tr.Tones.multisine(1.5, 0.008, n=3, seed=4),
               "random": lambda: tr.Tones.random(1.0, 5.0, 0.006, seed=5)}[kind]()
         t = np.arange(0.0, T, 1.0 / fs)
         F, V = tr.mmr(t, mo, dict(cases.MMR, m_s=m1, **extra))
-        meta = {"variant": "mmr", "R_internal": 0.8, "R_external": 1.0}
+        meta = {"variant": variant, "R_internal": 0.8, "R_external": 1.0}
         return tr.write_case(folder, "case", t, mo, F, V, seed=3, noise_x=sx, noise_F=sF,
                              meta=meta)
     T = 6.0 if kind != "random" else 8.0

@@ -102,6 +102,10 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     return rep
 
 
+#: a calibrated baseline within this factor of the noise floor leaves nothing to explain
+AT_FLOOR = 1.2
+
+
 def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty=PENALTY):
     """The baseline and the extended model as FMU parameter sets, refined with the core.
 
@@ -118,7 +122,9 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty
     -----
     The effects the screening found must pay again with the core: the held-out
     combined NRMSE (force and voltage) must fall by more than ``penalty`` per
-    refined parameter, ``ln(e_base / e_ext) > k penalty``, else none is kept.
+    refined parameter, ``ln(e_base / e_ext) > k penalty``, and the baseline must
+    not be at the noise floor already (within ``AT_FLOOR`` of the combined
+    floor), else none is kept.
     """
     masks = train_masks(records)
     held = [~m for m in masks]
@@ -153,7 +159,11 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty
         e = combined(out["extended"]["metrics"])
         k = (len(_cal.refined_names(variant, tuple(effects), p, i, records))
              - len(_cal.refined_names(variant, (), p, i, records)))
-        if not (b > 0 and e > 0 and math.log(b / e) > max(k, 1) * penalty):
+        floor = combined({"force_nrmse": nz["force_nrmse_floor"] if "F" in weights else None,
+                          "voltage_nrmse": nz["voltage_nrmse_floor"] if "V" in weights
+                          else None})
+        at_floor = b <= AT_FLOOR * floor  # nothing left for an effect to explain
+        if at_floor or not (b > 0 and e > 0 and math.log(b / e) > max(k, 1) * penalty):
             out["rejected"] = list(effects)
             out["extended"] = out["baseline"]
     return out

@@ -17,10 +17,15 @@ Examples
 'backlash'
 """
 
+import math
+
 import numpy as np
 
 from shockfmu.errors import DataError
+from shockfmu.identify import calibrate as _cal
 from shockfmu.identify.data import load
+from shockfmu.identify.fit import PENALTY, combined, train_masks
+from shockfmu.identify.noise import floors
 from shockfmu.identify.fit import evaluate as _evaluate, fit as _fit
 from shockfmu.identify.models import Context, Model
 from shockfmu.identify.rank import baseline_model, extend, rank
@@ -68,6 +73,9 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     if variant is None:
         raise DataError("no variant: give --variant or 'variant' in the JSON sidecar "
                         f"of {records[0].name}")
+    from shockfmu.physics.registry import parameters as _fmu_parameters
+
+    _fmu_parameters(variant, _cal.known(variant, meta))  # known constants the FMU accepts
     ctx = Context(records, meta)
     base_eval = _evaluate(baseline_model(variant, ctx), records)
     ctx.base = dict(base_eval.fit.parameters)
@@ -81,9 +89,81 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     else:
         ext_full = base_full
         ext_eval = base_eval
+    calib = calibrate_core(variant, records, meta, base_eval, ext_eval, effects,
+                           PENALTY if penalty is None else penalty)
+    if calib["rejected"]:
+        effects = []
+        ext_full, ext_eval = base_full, base_eval
     rep = Report(variant=variant, records=records, ctx=ctx, base_eval=base_eval,
                  base_full=base_full, ranked=ranked, effects=effects, ext_eval=ext_eval,
-                 ext_full=ext_full)
+                 ext_full=ext_full, calib=calib)
     if out is not None:
         rep.write(out)
     return rep
+
+
+#: a calibrated baseline within this factor of the noise floor leaves nothing to explain
+AT_FLOOR = 1.2
+
+
+def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty=PENALTY):
+    """The baseline and the extended model as FMU parameter sets, refined with the core.
+
+    Returns
+    -------
+    dict
+        ``noise`` (:func:`~shockfmu.identify.noise.floors`), ``default``,
+        ``baseline`` and ``extended``, each with ``params``, ``inputs``,
+        ``preds`` (per record) and held-out ``metrics``; ``masks`` (training);
+        ``rejected``: the screening's effects when they do not pay in the FMU's
+        core (``extended`` is then the baseline).
+
+    Notes
+    -----
+    The effects the screening found must pay again with the core: the held-out
+    combined NRMSE (force and voltage) must fall by more than ``penalty`` per
+    refined parameter, ``ln(e_base / e_ext) > k penalty``, and the baseline must
+    not be at the noise floor already (within ``AT_FLOOR`` of the combined
+    floor), else none is kept.
+    """
+    masks = train_masks(records)
+    held = [~m for m in masks]
+    nz = floors(records)
+    weights = {}
+    for ch, key, sig in (("F", "force_std", "force"), ("V", "voltage_std", "voltage")):
+        ys = [getattr(r, sig) for r in records]
+        if any(y is None for y in ys):
+            continue
+        rms = float(np.sqrt(np.mean(np.concatenate(ys) ** 2))) or 1.0
+        # the noise floor, but never below 0.3 % of RMS (a channel this clean would
+        # otherwise outweigh the other by its sensor alone)
+        weights[ch] = max(nz[key] or 0.0, 3e-3 * rms)
+    out = {"noise": nz, "masks": masks}
+    p, i = _cal.default_fmu(variant, meta, records)
+    preds = [_cal.predict(variant, p, i, r) for r in records]
+    all_ = [np.ones(len(r), bool) for r in records]
+    out["default"] = {"params": p, "inputs": i, "preds": preds,
+                      "metrics": _cal.metrics(records, preds, all_)}
+    for key, ev, eff in (("baseline", base_eval, ()), ("extended", ext_eval, tuple(effects))):
+        if key == "extended" and not eff:
+            out[key] = out["baseline"]
+            continue
+        p, i = _cal.fmu_start(variant, eff, ev.fit.parameters, meta, records)
+        p, i = _cal.refine(variant, eff, p, i, records, masks, weights)
+        preds = [_cal.predict(variant, p, i, r) for r in records]
+        out[key] = {"params": p, "inputs": i, "preds": preds,
+                    "metrics": _cal.metrics(records, preds, held)}
+    out["rejected"] = []
+    if effects:
+        b = combined(out["baseline"]["metrics"])
+        e = combined(out["extended"]["metrics"])
+        k = (len(_cal.refined_names(variant, tuple(effects), p, i, records))
+             - len(_cal.refined_names(variant, (), p, i, records)))
+        floor = combined({"force_nrmse": nz["force_nrmse_floor"] if "F" in weights else None,
+                          "voltage_nrmse": nz["voltage_nrmse_floor"] if "V" in weights
+                          else None})
+        at_floor = b <= AT_FLOOR * floor  # nothing left for an effect to explain
+        if at_floor or not (b > 0 and e > 0 and math.log(b / e) > max(k, 1) * penalty):
+            out["rejected"] = list(effects)
+            out["extended"] = out["baseline"]
+    return out

@@ -116,9 +116,9 @@ def build_parser():
     be.set_defaults(func=_cmd_bench)
 
     r = sub.add_parser("reproduce", help="the thesis's numbers side by side with shockfmu's "
-                                         "(writes docs/validation.md)")
+                                         "(writes docs/validation.md and .json)")
     r.add_argument("--out", default="docs/validation.md")
-    r.add_argument("--duration", type=float, default=60.0,
+    r.add_argument("--duration", type=float, default=30.0,
                    help="seconds of road per speed for Table 1.1")
     r.set_defaults(func=_cmd_reproduce)
 

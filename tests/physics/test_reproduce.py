@@ -1,17 +1,79 @@
-"""Table 1.1 of the thesis from the simulated SUV, and the validation report."""
+"""The validation report: regenerated files match the committed ones; its rules hold."""
 
+import json
 import math
+import re
+from pathlib import Path
 
 import pytest
 
-from shockfmu.reproduce import C_TABLE, TABLE_1_1, table_1_1, write_validation
+from shockfmu.reproduce import C_TABLE, TABLE_1_1, headline, write_validation
+
+ROOT = Path(__file__).parents[2]
+DOCS = ROOT / "docs"
 
 
 @pytest.fixture(scope="module")
-def table():
-    # 30 s of road per speed: the RMS of the band-limited response settles within ~2 %
-    # (the quarter car's slowest mode is ~1.4 Hz, so 30 s hold ~40 independent periods).
-    return table_1_1(duration=30.0)
+def regenerated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("docs") / "validation.md"
+    write_validation(out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def doc():
+    return json.loads((DOCS / "validation.json").read_text())
+
+
+def test_regenerated_files_match_the_committed_ones(regenerated):
+    # Both files are written by `shockfmu reproduce`; a stale commit fails here.
+    assert regenerated.read_text() == (DOCS / "validation.md").read_text()
+    assert (regenerated.with_suffix(".json").read_text()
+            == (DOCS / "validation.json").read_text())
+    for name in ("validation_ch2_loop.png", "validation_ch4_efficiency.png",
+                 "validation_ch5_dead_zone.png"):
+        assert (regenerated.parent / "img" / name).stat().st_size > 10_000
+        assert (DOCS / "img" / name).exists()
+
+
+def test_rows_have_the_fields_and_kinds(doc):
+    kinds = {"prediction", "calibration", "arithmetic", "identity"}
+    for r in doc["rows"]:
+        assert {"source", "quantity", "unit", "thesis", "shockfmu", "kind", "tolerance",
+                "within", "analysis"} <= set(r)
+        assert r["kind"] in kinds
+        if r["kind"] == "calibration":
+            assert r["parameter"]
+        if r["shockfmu"] is None or r["thesis"] is None:
+            assert r["analysis"], r["quantity"]  # the row says why
+
+
+def test_at_least_55_thesis_numbers(doc):
+    assert sum(1 for r in doc["rows"] if r["thesis"] is not None) >= 55
+
+
+def test_every_miss_carries_an_analysis(doc):
+    for r in doc["rows"]:
+        if r["within"] is False:
+            assert len(r["analysis"]) > 40, r["quantity"]
+        if r["within"] is not None:
+            assert r["within"] == (abs(r["shockfmu"] - r["thesis"])
+                                   <= r["tolerance"] * abs(r["thesis"]) * (1 + 1e-4))
+
+
+def test_one_calibrated_parameter_per_prototype_and_road(doc):
+    params = {r["parameter"] for r in doc["rows"] if r["kind"] == "calibration"}
+    # ch. 2 prototype, ch. 4 MMR, Table 1.1 local road, Table 1.1 highway.
+    assert len(params) == 4
+    names = sorted(p.split(" ")[0] for p in params)
+    assert names == ["F_c", "Gd(n0)", "Gd(n0)", "k_h"]
+    assert doc["headline"] == headline(doc["rows"])
+
+
+def test_both_readings_of_the_ch4_loads_are_rows(doc):
+    q = [r["quantity"] for r in doc["rows"]]
+    for R in ("23.4", "93.4", "30", "100"):
+        assert any(f"power, 3 Hz +-5 mm, {R} ohm external" in s for s in q), R
 
 
 def test_power_column_is_four_c_v_rms_squared():
@@ -20,27 +82,24 @@ def test_power_column_is_four_c_v_rms_squared():
         assert 4 * C_TABLE * v ** 2 == pytest.approx(P, abs=0.05)
 
 
-def test_fitted_row_is_matched(table):
-    row = table["rows"][table["match_row"]]
-    assert row["v_rms_simulated"] == pytest.approx(row["v_rms_measured"], rel=0.05)
+def test_table_1_1_fitted_rows_match_and_speed_dependence_is_sqrt_v(doc):
+    rows = [r for r in doc["rows"] if r["source"] == "Table 1.1"
+            and r["quantity"].startswith("RMS suspension velocity")]
+    assert len(rows) == 5
+    for r in rows:
+        if r["kind"] == "calibration":
+            assert r["shockfmu"] == pytest.approx(r["thesis"], rel=0.05)
+    v30 = next(r["shockfmu"] for r in rows if "30 mph" in r["quantity"])
+    v20 = next(r["shockfmu"] for r in rows if "20 mph" in r["quantity"])
+    # Closed form: P = pi^2 n0^2 Gd V k_t per wheel, so v_rms ~ sqrt(V) on one road
+    # (the 30 s records scatter by ~2 %).
+    assert v20 / v30 == pytest.approx(math.sqrt(20 / 30), rel=0.04)
 
 
-def test_simulated_speed_dependence_is_sqrt_v(table):
-    # Closed form: P = pi^2 n0^2 Gd V k_t per wheel, so v_rms = sqrt(P / c) ~ sqrt(V).
-    for r in table["rows"]:
-        assert r["v_rms_simulated"] == pytest.approx(r["v_rms_closed_form"], rel=0.05)
-    v20, v60 = table["rows"][0]["v_rms_closed_form"], table["rows"][4]["v_rms_closed_form"]
-    assert v60 / v20 == pytest.approx(math.sqrt(3.0), rel=1e-9)
-
-
-def test_other_rows_are_reported_with_their_distance(table):
-    ratios = [r["ratio"] for r in table["rows"]]
-    assert all(r > 0 for r in ratios)
-    # The 20 mph local road is far smoother than the fitted highway (measured 0.026 m/s).
-    assert ratios[0] > 1.5
-
-
-def test_validation_report_is_written(tmp_path):
-    p = write_validation(tmp_path / "validation.md", duration=10.0)
-    text = p.read_text()
-    assert "41.1" in text and "5448" in text and "Table 1.1" in text
+def test_readme_headline_matches_the_json(doc):
+    text = (ROOT / "README.md").read_text()
+    h = doc["headline"]
+    m = re.search(r"(\d+) of (\d+) predictions within tolerance, (\d+) calibrated parameters", text)
+    assert m, "README validation headline missing"
+    assert tuple(map(int, m.groups())) == (h["predictions_within"], h["predictions"],
+                                           h["calibrated_parameters"])

@@ -412,6 +412,9 @@ class UnitSlave(Fmi2Slave):
             return False
         if msg is None:
             self._stale = 0
+            pending = getattr(core, "warnings", None)  # e.g. generator ratings exceeded
+            while pending:
+                self.log(pending.pop(0), Fmi2Status.warning)
             if core.outputs is not self._outputs or core.inputs is not self._inputs:
                 self._attach(core)  # the core replaced a list instead of updating it
             return True

@@ -48,7 +48,7 @@ from shockfmu.errors import ParameterError
 from shockfmu.physics.absorber import AbsorberBase, housing_parameters
 from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone, INCH
 from shockfmu.physics.generator import K_E_150W
-from shockfmu.physics.ports import absorber_inputs
+from shockfmu.physics.ports import ABSORBER_OUTPUTS, absorber_inputs
 from shockfmu.physics.pwlinear import (PropagatorCache, apply, midpoint_propagator,
                                        midpoint_propagator2)
 from shockfmu.physics.rack_pinion import generator_parameters
@@ -141,14 +141,65 @@ def overrun_time(v0, u, c, m, f):
     return math.log1p(y) / a if a > 0.0 else (v0 - u) / b
 
 
+#: Ratings of the 150 W motor of Table 3.1 (48 V, 2700 rpm, 1.38 A continuous).
+RATING_PARAMETERS = (
+    Var("omega_rated", "rad/s", "Rated generator speed (0 = not checked); Table 3.1: 2700 rpm",
+        2700.0 * 2.0 * math.pi / 60.0, min=0.0),
+    Var("V_rated", "V", "Rated voltage, checked against the EMF k_e omega (0 = not checked)",
+        48.0, min=0.0),
+    Var("I_rated", "A", "Rated (continuous) current (0 = not checked)", 1.38, min=0.0),
+)
+
+RATING_OUTPUTS = ABSORBER_OUTPUTS + (
+    Var("n_over_rating", "1", "Number of excursions beyond the rated speed, voltage or current "
+        "so far (each one also logged as a warning)", min=0.0),
+)
+
+
 class _RectifierBase(AbsorberBase):
-    """Motion-rectifier dynamics shared by the rack-pinion and ball-screw MMR."""
+    """Motion-rectifier dynamics shared by the rack-pinion and ball-screw MMR.
+
+    Generator ratings: after every step the speed, the EMF ``k_e omega`` and
+    the current are compared with ``omega_rated``, ``V_rated`` and
+    ``I_rated``. Each excursion (from within all ratings to beyond one) adds
+    one to the output ``n_over_rating`` and one message to
+    :attr:`warnings`, which the FMU layer logs as a warning and clears.
+    """
+
+    OUTPUTS = RATING_OUTPUTS
+
+    def step(self, t, h):
+        msg = super().step(t, h)
+        if msg is None:
+            self._check_ratings(t + h)
+        return msg
+
+    def _check_ratings(self, t):
+        p, s, o = self.p, self.s, self.outputs
+        omega, i = o[4], abs(o[3])
+        emf = p["k_e"] * omega
+        over = []
+        if p["omega_rated"] > 0.0 and omega > p["omega_rated"]:
+            over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
+                        f"omega_rated = {p['omega_rated']:.4g} rad/s")
+        if p["V_rated"] > 0.0 and emf > p["V_rated"]:
+            over.append(f"EMF {emf:.4g} V > V_rated = {p['V_rated']:g} V")
+        if p["I_rated"] > 0.0 and i > p["I_rated"]:
+            over.append(f"current {i:.4g} A > I_rated = {p['I_rated']:g} A")
+        was = s.get("over_rating", False)
+        if over and not was:
+            s["n_over_rating"] = s.get("n_over_rating", 0) + 1
+            self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
+                                 + "; ".join(over) + f" (excursion {s['n_over_rating']})")
+        s["over_rating"] = bool(over)
+        o[len(ABSORBER_OUTPUTS)] = float(s.get("n_over_rating", 0))
 
     def _ratio_and_mass(self):
         raise NotImplementedError
 
     def _init_transmission(self):
         p = self.p
+        self.warnings = []  # rating messages not yet logged (see _check_ratings)
         if p["d_clutch"] > 0.0 and p["K_c"] <= 0.0:
             raise ParameterError(
                 f"d_clutch = {p['d_clutch']:g} m: a clutch dead travel needs an engagement "
@@ -617,7 +668,7 @@ class MMRAbsorber(_RectifierBase):
             max=1.0, strict_min=True),
         Var("J_g", "kg.m2", "Inertia of the planetary gearhead (input side)", 1.0e-6, min=0.0),
         Var("J_b", "kg.m2", "Inertia of the two large bevel gears", 2.0e-6, min=0.0),
-    ) + CLUTCH_PARAMETERS + housing_parameters(m_rack=1.0, k_v=100.0, F_c=20.0, F_s=0.0,
+    ) + CLUTCH_PARAMETERS + RATING_PARAMETERS + housing_parameters(m_rack=1.0, k_v=100.0, F_c=20.0, F_s=0.0,
                                                v_s=0.005, x_max=0.075)
     INPUTS = absorber_inputs(R_load_start=23.4)
 
@@ -661,7 +712,7 @@ class BallScrewMMRAbsorber(_RectifierBase):
         Var("eta_gear", "1", "Efficiency of the gearhead and clutches", 0.9, min=0.0, max=1.0,
             strict_min=True),
         Var("J_screw", "kg.m2", "Inertia of screw shaft and coupling", 2.0e-5, min=0.0),
-    ) + CLUTCH_PARAMETERS + housing_parameters(m_rack=1.0, k_v=100.0, F_c=20.0, F_s=0.0,
+    ) + CLUTCH_PARAMETERS + RATING_PARAMETERS + housing_parameters(m_rack=1.0, k_v=100.0, F_c=20.0, F_s=0.0,
                                                v_s=0.005, x_max=2.0 * INCH)
     INPUTS = absorber_inputs(R_load_start=23.4)
 

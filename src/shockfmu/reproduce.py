@@ -72,8 +72,11 @@ def _markdown(data, head, img):
         lines.append(f"| Table 1.1 {road} road | road roughness Gd(n0) | v_rms at {rd['mph']} mph "
                      f"| {rd['gd0'] * 1e6:.1f}e-6 m^3 (ISO {rd['iso_class']}) | - |")
     lines += [
-        "| ch. 3 retrofit prototype | none | - | - | preset `retrofit_ch3` (assumed) |",
-        "| campus road (ch. 3, 4 road tests) | none: road tests not reproduced | - | - | - |",
+        f"| ch. 3 retrofit | `k_h`, gearhead ratio | mechanical efficiency 60 % at 2 Hz, 100 ohm "
+        f"(Fig. 3.8) | {cal['retrofit']:.3f} | 4.3 (preset `retrofit_ch3`) |",
+        f"| campus road (ch. 3, 4 road tests) | road roughness (ISO C scaled) | ch. 3 mean power "
+        f"4.8 W at 30 mph on 30 ohm | {(cal['campus'] ** 2) * 256:.1f}e-6 m^3 (height x "
+        f"{cal['campus']:.3f}) | - |",
         "",
         "What is not calibrated although it once was:",
         "",

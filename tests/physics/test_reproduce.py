@@ -63,10 +63,12 @@ def test_every_miss_carries_an_analysis(doc):
 
 def test_one_calibrated_parameter_per_prototype_and_road(doc):
     params = {r["parameter"] for r in doc["rows"] if r["kind"] == "calibration"}
-    # ch. 2 prototype, ch. 4 MMR, Table 1.1 local road, Table 1.1 highway.
-    assert len(params) == 4
+    # ch. 2 prototype, ch. 3 retrofit, ch. 4 MMR; Table 1.1 local road and highway, the
+    # campus road of the road tests.
+    assert len(params) == 6
     names = sorted(p.split(" ")[0] for p in params)
-    assert names == ["F_c", "Gd(n0)", "Gd(n0)", "k_h"]
+    assert names == ["F_c", "Gd(n0)", "Gd(n0)", "campus", "k_h", "k_h"]
+    assert len(doc["calibrations"]) == 4  # the fitted prototype parameters and the campus road
     assert doc["headline"] == headline(doc["rows"])
 
 

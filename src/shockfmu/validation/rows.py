@@ -319,8 +319,80 @@ def chapter_2(rows, cal):
     return f
 
 
+# --- road tests (ch. 3.4, ch. 4.4.3): the SUV corner with the absorber core ---------------
+CAMPUS_FIT = 30  # mph: the ch. 3 road test the campus road's roughness is fitted to
+
+
+@lru_cache(maxsize=None)
+def _road_run(variant, params, R, mph, scale, duration, step=1e-3, settle=3.0, seed=1):
+    road = RoadProfile(kind=1, V=mph * MPH, road_class=2, seed=seed)
+    qc = QuarterCar(**preset("suv_suburban_rear"))
+    from shockfmu.physics.registry import make
+
+    ab = make(variant, **dict(params))
+    ab.inputs[2] = R
+    qi, qo, ro, ai, ao = qc.inputs, qc.outputs, road.outputs, ab.inputs, ab.outputs
+    n = int(round((duration + settle) / step))
+    n0 = int(round(settle / step))
+    E0 = V_pk = P_pk = 0.0
+    for k in range(n):
+        t = k * step
+        ai[0] = qo[0]
+        ai[1] = qo[1]
+        ab.evaluate()
+        qi[0] = scale * ro[0]
+        qi[1] = scale * ro[1]
+        qi[2] = ao[0]
+        qc.step(t, step)
+        road.step(t, step)
+        msg = ab.step(t, step)
+        if msg:
+            raise RuntimeError(f"road test {variant} at {mph} mph: {msg}")
+        if k == n0:
+            E0 = ao[5]
+        elif k > n0:
+            V_pk = max(V_pk, abs(ao[2]))
+            P_pk = max(P_pk, ao[1])
+    return {"P_mean": (ao[5] - E0) / duration, "V_peak": V_pk, "P_peak": P_pk}
+
+
+def road_run(variant, params, R, mph, scale, duration):
+    """SUV rear corner (Table 3.2) with absorber ``variant`` on load ``R`` on an ISO road.
+
+    The road is ISO 8608 class C with height and rate scaled by ``scale``
+    (roughness ``scale^2 Gd_C``); explicit coupling at 1 ms, the absorber's
+    force evaluated with the car's state at the start of each step.
+
+    Returns
+    -------
+    dict
+        ``P_mean`` [W], ``V_peak`` [V], ``P_peak`` [W] after 3 s of settling.
+    """
+    return _road_run(variant, tuple(sorted(params.items())), R, mph, scale, duration)
+
+
+def campus_calibration(rp, duration):
+    """Road scale of the campus road: the ch. 3 retrofit's mean power 4.8 W at 30 mph, 30 ohm."""
+    P1 = road_run("rack_pinion", rp, 30.0, CAMPUS_FIT, 1.0, duration)["P_mean"]
+    s0 = math.sqrt(4.8 / P1)
+    return secant(lambda sc: road_run("rack_pinion", rp, 30.0, CAMPUS_FIT, sc, duration)["P_mean"],
+                  s0, 1.05 * s0, 4.8, rtol=2e-3)
+
+
 # --- ch. 3 --------------------------------------------------------------------
-def chapter_3(rows):
+def retrofit(cal):
+    """Parameters of the ch. 3 retrofit: the preset with the calibrated gearhead ratio."""
+    return dict(PRESETS["retrofit_ch3"], k_h=cal["retrofit"])
+
+
+def ch3_calibration():
+    """Gearhead ratio of the retrofit that makes its 2 Hz efficiency 60 % (Fig. 3.8, 100 ohm)."""
+    rp = PRESETS["retrofit_ch3"]
+    return secant(lambda k: bench("rack_pinion", 2.0, 0.01, 100.0,
+                                  **dict(rp, k_h=k))["eta_mechanical"], 15.0, 16.0, 0.60)
+
+
+def chapter_3(rows, cal, duration):
     rows.add("ch. 3.2.1 eq. 3", "150 W motor as a generator, P_m - 2 I_n^2 r_i", "W", 41.1,
              generator.generator_rated_power(U_N, I_N, R_I), "arithmetic")
     i_match = (U_N - I_N * R_I) / (2 * R_I)
@@ -328,50 +400,83 @@ def chapter_3(rows):
              i_match, "arithmetic", tolerance=0.02,
              note="EMF at nominal speed U_m - I_n r_i = 38.9 V over 2 x 6.6 ohm; 2 % for the "
                   "two-figure 2.9")
-    rp = PRESETS["retrofit_ch3"]
+    rp = retrofit(cal)
+    par = f"k_h = {cal['retrofit']:.3f} (gearhead ratio of the retrofit; preset otherwise)"
     freqs = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
     eta_f = [bench("rack_pinion", fr, 0.01, 100.0, **rp)["eta_mechanical"] for fr in freqs]
     f_max = freqs[max(range(len(freqs)), key=eta_f.__getitem__)]
     loads = (10.0, 20.0, 50.0, 100.0)
     eta_r = [bench("rack_pinion", 0.5, 0.03, R, **rp)["eta_mechanical"] for R in loads]
     tot = [bench("rack_pinion", 0.5, 0.03, R, **rp)["eta_total"] for R in loads]
-    rp2 = dict(rp, k_h=4.3 * 3)
-    eta_hi = bench("rack_pinion", 2.0, 0.01, 100.0, **rp2)["eta_mechanical"]
-    why = ("the retrofit's gear ratio, pinion and friction are not given (preset retrofit_ch3: "
-           "k_h = 4.3, r = 8 mm, F_c = 20 N, k_v = 200 N s/m, all assumed), and no parameter of "
-           "this prototype is calibrated: at 100 ohm its generator damping is only "
-           f"{4.3 ** 2 * K_E_150W ** 2 / (0.008 ** 2 * 0.9 * 106.6):.0f} N s/m against "
-           f"200 N s/m of viscous friction; a 3x gear ratio (k_h = 12.9, plausible for a "
-           f"planetary head) gives {100 * eta_hi:.0f} % at 2 Hz")
-    rows.add("ch. 3.3.1 Fig. 3.8", "highest mechanical efficiency, 100 ohm, 10 mm (assumed)", "%",
-             60.0, 100 * max(eta_f), "prediction", analysis=why)
+    rows.add("ch. 3.3.1 Fig. 3.8", "mechanical efficiency at 2 Hz, 100 ohm, 10 mm (assumed), "
+             "the highest of Fig. 3.8", "%", 60.0, 100 * eta_f[freqs.index(2.0)], "calibration",
+             parameter=par, tolerance=0.01)
+    fb = bench("rack_pinion", 3.0, 0.01, 100.0, **dict(rp, B=0.5e-3))
+    fs = bench("rack_pinion", 3.0, 0.01, 100.0, **dict(rp, F_s=60.0, v_s=0.05))
     rows.add("ch. 3.3.1 Fig. 3.8", "frequency of the highest mechanical efficiency", "Hz", 2.0,
-             f_max, "prediction", tolerance=0.25,
-             note="25 %: one step of the 0.5 Hz grid", analysis=""
-             if abs(f_max / 2.0 - 1) <= 0.25 else why)
+             f_max, "prediction", tolerance=0.25, note="25 %: one step of the 0.5 Hz grid",
+             analysis="" if abs(f_max / 2.0 - 1) <= 0.25 else
+             f"the model's losses are Coulomb and viscous friction and the gear efficiency, so "
+             f"its efficiency only rises with speed ({100 * eta_f[-1]:.1f} % at 3 Hz); what "
+             f"makes the measured one fall beyond 2 Hz is not in the preset. Backlash 2B = 1 mm "
+             f"(preset 0.2 mm) gives {100 * fb['eta_mechanical']:.1f} % at 3 Hz; a Stribeck "
+             f"friction peak F_s = 60 N up to 50 mm/s gives {100 * fs['eta_mechanical']:.1f} %: "
+             f"neither turns the curve over")
+    lo = 100 * min(eta_f + eta_r)
     rows.add("ch. 3.3.1 Fig. 3.8, 3.9", "lowest mechanical efficiency of the tests", "%", 46.0,
-             100 * min(eta_f + eta_r), "prediction", analysis=why)
+             lo, "prediction",
+             analysis="" if abs(lo / 46 - 1) <= TOL_PREDICTION else
+             f"at 0.5 Hz +-10 mm on 100 ohm ({100 * eta_f[0]:.1f} %) the generator force is small "
+             f"against the assumed Coulomb friction (F_c = 20 N, f_10 = 5 N): halving it moves "
+             f"the row to {100 * bench('rack_pinion', 0.5, 0.01, 100.0, **dict(rp, F_c=10.0, f_10=2.5))['eta_mechanical']:.1f} %; "
+             f"the thesis's lowest test condition is not stated")
+    best = 100 * max(tot)
     rows.add("ch. 3.5", "total energy conversion efficiency (best of the bench tests)", "%", 56.0,
-             100 * max(tot), "prediction",
-             analysis=why + "; the test condition of the 56 % is not stated")
+             best, "prediction",
+             analysis="" if abs(best / 56 - 1) <= TOL_PREDICTION else
+             "the test condition of the 56 % is not stated; best of 0.5 Hz +-30 mm on 10-100 ohm")
     for pk in (22.0, 12.0):
         rows.add("ch. 3.3.1 Fig. 3.7", "peak output power, 0.5 Hz +-30 mm", "W", pk, None,
                  "prediction", analysis="the two resistors of Fig. 3.7 are not stated in the "
                                         "text; without the load there is no prediction")
     # Road test, 30 ohm, campus road (Figs. 3.15-3.17).
+    sc = cal["campus"]
+    gd = sc ** 2 * GD0_A * 4 ** 2
+    par = f"campus road Gd(n0) = {gd * 1e6:.1f}e-6 m^3 (ISO C x {sc:.3f} in height)"
+    why_pk = ("the peak of a random record grows with its length (the thesis's record lengths "
+              "are not stated; here {d:g} s) and with the road's single worst bump, which an "
+              "ISO spectrum does not hold; ")
     for mph, V, P, Pm, P4 in ((30, 45.0, 67.5, 4.8, 19.2), (20, 42.0, 58.2, 3.3, 13.2),
                               (10, 42.8, 61.3, 1.2, 4.8)):
-        why_road = ("road test not reproduced: needs the campus road's roughness (its one "
-                    "calibration) and a calibrated retrofit prototype; neither is built")
-        rows.add("ch. 3.4", f"peak voltage on 30 ohm, {mph} mph", "V", V, None, "prediction",
-                 analysis=why_road)
+        r = road_run("rack_pinion", rp, 30.0, mph, sc, duration)
+        fitted = mph == CAMPUS_FIT
+        ana_v = ""
+        if abs(r["V_peak"] / V - 1) > TOL_PREDICTION:
+            ana_v = (why_pk.format(d=duration) + "the measured peaks are nearly equal at 10, 20 "
+                     "and 30 mph (42.8, 42, 45 V), as single impacts are, while a stationary "
+                     "random road makes them grow with speed")
+        rows.add("ch. 3.4", f"peak voltage on 30 ohm, {mph} mph", "V", V, r["V_peak"],
+                 "prediction", analysis=ana_v)
         rows.add("ch. 3.4", f"peak power V^2 / 30 ohm, {mph} mph", "W", P, V ** 2 / 30.0,
                  "identity",
                  analysis="" if abs(V ** 2 / 30 / P - 1) <= 0.01 else
                  f"{V:g}^2 / 30 = {V ** 2 / 30:.2f} W: the peak voltage and power are not the "
                  f"same instant or are rounded differently")
-        rows.add("ch. 3.4", f"average power, one shock, {mph} mph", "W", Pm, None, "prediction",
-                 analysis=why_road)
+        rows.add("ch. 3.4", f"peak power on 30 ohm, {mph} mph, simulated", "W", P, r["P_peak"],
+                 "prediction", tolerance=0.21, note="21 %: twice the voltage's, P ~ V^2",
+                 analysis=ana_v)
+        ana_m = ""
+        if not fitted and abs(r["P_mean"] / Pm - 1) > TOL_PREDICTION:
+            ana_m = (f"on one road the mean power of a near-linear damper grows as V (closed form "
+                     f"of Table 1.1): {r['P_mean']:.2f} W; the measured {Pm:g} W needs the road "
+                     f"Gd x {Pm / r['P_mean']:.2f} at {mph} mph, a road roughness change along "
+                     f"the route as in Table 1.1. A linear damper would give "
+                     f"{4.8 * mph / CAMPUS_FIT:.2f} W; the retrofit's Coulomb friction (F_c = "
+                     f"20 N, f_10 = 5 N, assumed) takes a larger share at low speed, so the model "
+                     f"falls faster than V")
+        rows.add("ch. 3.4", f"average power, one shock, {mph} mph", "W", Pm, r["P_mean"],
+                 "calibration" if fitted else "prediction", parameter=par if fitted else None,
+                 tolerance=0.01 if fitted else TOL_PREDICTION, analysis=ana_m)
         rows.add("ch. 3.4", f"average power of four shocks, {mph} mph", "W", P4, 4 * Pm,
                  "identity")
     rows.add("ch. 3.5", "peak power of four shocks at 30 mph", "W", 270.0, 4 * 67.5, "identity")
@@ -497,11 +602,31 @@ def chapter_4(rows, cal):
              "%", 62.0, 100 * e17, "prediction")
     rows.add("ch. 4.4.3 [18]", "efficiency of conventional oscillating designs (upper end)", "%",
              45.0, None, "identity", analysis="literature figure; not computed")
-    rows.add("ch. 4.4.3 Fig. 4.19", "road test average power, 15 mph on 20 ohm", "W", 15.4, None,
-             "prediction", analysis="road test not reproduced: needs the campus road's "
-                                    "roughness (calibrated on the ch. 3 30 mph test) and the "
-                                    "MMR in the SUV corner; not built in this pass")
     return res, eff
+
+
+def chapter_4_road(rows, cal, duration):
+    """Ch. 4 road test: the calibrated MMR in the SUV corner on the campus road of ch. 3."""
+    from shockfmu.physics.registry import VEHICLE_PARAMETERS
+
+    sc = cal["campus"]
+    mp = dict(VEHICLE_PARAMETERS["mmr"], k_h=cal["mmr"], eta=ETA_MMR)
+    r = road_run("mmr", mp, 20.0, 15, sc, duration)
+    r_c = road_run("mmr", dict(mp, K_c=5.0e5, C_c=500.0), 20.0, 15, sc, duration)
+    r_d = road_run("mmr", dict(mp, d_clutch=3.0e-4), 20.0, 15, sc, duration)
+    c_g = (cal["mmr"] * 1.5 / 0.008) ** 2 * K_E_150W ** 2 / (ETA_MMR * (20.0 + R_I))
+    ana = ""
+    if abs(r["P_mean"] / 15.4 - 1) > TOL_PREDICTION:
+        ana = (f"the road: ch. 4 drove the 'circle road' (ch. 3: 'Campus Rd'), on another day; "
+               f"the measured 15.4 W needs Gd x {15.4 / r['P_mean']:.1f} of the ch. 3 fit (1.6 ISO "
+               f"classes). On 20 ohm the MMR damps with {c_g / 1e3:.1f} kN s/m, so the corner moves "
+               f"little and the effects of the vocabulary only lower the power: clutch dead "
+               f"travel 0.3 mm {_dev(r_d['P_mean'], r['P_mean'])}, a soft clutch K_c = 5e5 N/m "
+               f"{_dev(r_c['P_mean'], r['P_mean'])}; the campus fit itself rests on the ch. 3 "
+               f"retrofit model, whose friction and inertia are assumed")
+    rows.add("ch. 4.4.3 Fig. 4.19", "road test average power, MMR, 15 mph on 20 ohm", "W", 15.4,
+             r["P_mean"], "prediction", analysis=ana,
+             note="vehicle clutch K_c = 5e6 N/m, C_c = 2e3 N s/m (registry VEHICLE_PARAMETERS)")
 
 
 # --- ch. 5 --------------------------------------------------------------------
@@ -532,11 +657,14 @@ def chapter_5(rows):
 def compute(duration=30.0):
     """Every row, the calibrations and the data the figures need."""
     rows = Rows()
-    cal = {"rack_pinion": ch2_calibration(), "mmr": ch4_calibration()}
+    cal = {"rack_pinion": ch2_calibration(), "mmr": ch4_calibration(),
+           "retrofit": ch3_calibration()}
+    cal["campus"] = campus_calibration(retrofit(cal), duration)
     chapter_1(rows)
     table = table_rows(rows, duration)
     chapter_2(rows, cal)
-    chapter_3(rows)
+    chapter_3(rows, cal, duration)
     mmr, eff = chapter_4(rows, cal)
+    chapter_4_road(rows, cal, duration)
     chapter_5(rows)
     return {"rows": rows, "calibrations": cal, "table_1_1": table, "mmr": mmr}

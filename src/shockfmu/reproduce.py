@@ -103,6 +103,10 @@ def _markdown(data, head, img):
         "",
         f"![ch. 4 efficiency]({img}/validation_ch4_efficiency.png)",
         "",
+        f"![ch. 4 voltage]({img}/validation_ch4_voltage.png)",
+        "",
+        f"![ch. 3 efficiency and damping]({img}/validation_ch3_efficiency_damping.png)",
+        "",
         f"![ch. 5 dead zone]({img}/validation_ch5_dead_zone.png)",
         "",
         "## Rows",
@@ -158,6 +162,9 @@ def write_validation(path="docs/validation.md", duration=DURATION):
     figures.ch2_loop(data["calibrations"]["rack_pinion"], img / "validation_ch2_loop.png")
     figures.ch4_efficiency(data["calibrations"]["mmr"], img / "validation_ch4_efficiency.png")
     figures.ch5_dead_zone(img / "validation_ch5_dead_zone.png")
+    figures.ch3_efficiency_damping(data["calibrations"]["retrofit"],
+                                   img / "validation_ch3_efficiency_damping.png")
+    figures.ch4_voltage(data["calibrations"]["mmr"], img / "validation_ch4_voltage.png")
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(_markdown(data, head, "img"))
     doc = {"headline": head,

@@ -31,7 +31,8 @@ def test_regenerated_files_match_the_committed_ones(regenerated):
     assert (regenerated.with_suffix(".json").read_text()
             == (DOCS / "validation.json").read_text())
     for name in ("validation_ch2_loop.png", "validation_ch4_efficiency.png",
-                 "validation_ch5_dead_zone.png"):
+                 "validation_ch5_dead_zone.png", "validation_ch3_efficiency_damping.png",
+                 "validation_ch4_voltage.png"):
         assert (regenerated.parent / "img" / name).stat().st_size > 10_000
         assert (DOCS / "img" / name).exists()
 

@@ -97,3 +97,59 @@ def ch5_dead_zone(path):
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def ch3_efficiency_damping(k_h, path):
+    """Ch. 3 retrofit: efficiency against frequency (Fig. 3.8) and damping against load (Fig. 3.10)."""
+    rp = dict(R.PRESETS["retrofit_ch3"], k_h=k_h)
+    freqs = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+    eta = [100 * R.bench("rack_pinion", f, 0.01, 100.0, **rp)["eta_mechanical"] for f in freqs]
+    loads = (10.0, 20.0, 50.0, 100.0)
+    c_model = [R.bench("rack_pinion", 0.5, 0.03, r, **rp)["C_eq"] for r in loads]
+    r_line = np.linspace(8.0, 110.0, 100)
+    c_eq10 = (k_h ** 2 * R.K_E_150W ** 2 / (rp["r_pinion"] ** 2 * rp["eta"] * (r_line + 6.6))
+              + rp["k_v"])
+    fig = Figure(figsize=(9.0, 3.8))
+    a1, a2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    a1.plot(freqs, eta, "-s", label="shockfmu, 100 ohm, +-10 mm")
+    a1.plot([2.0], [60.0], "ko", label="thesis: highest, about 60 % near 2 Hz (calibrated)")
+    a1.axhline(46.0, color="k", ls=":", label="thesis: lowest of the tests, 46 %")
+    a1.set_xlabel("frequency [Hz]")
+    a1.set_ylabel("mechanical efficiency [%]")
+    a1.set_ylim(0, 80)
+    a1.legend(fontsize=7, loc="lower right")
+    a1.grid(alpha=0.3)
+    a2.plot(loads, c_model, "s", label="shockfmu bench, 0.5 Hz +-30 mm")
+    a2.plot(r_line, c_eq10, "k-", lw=1, label="thesis eq. (10) with the same parameters")
+    a2.set_xlabel("external load [ohm]")
+    a2.set_ylabel("equivalent damping C_eq [N s/m]")
+    a2.legend(fontsize=7)
+    a2.grid(alpha=0.3)
+    fig.suptitle(f"ch. 3 retrofit (k_h = {k_h:.2f} calibrated; Fig. 3.8, 3.10)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def ch4_voltage(k_h, path):
+    """Ch. 4 MMR voltage on both loads at 3 Hz +-5 mm (Fig. 4.14); thesis peaks as points.
+
+    The thesis quotes peak powers, 104.3 W on 23.4 ohm and 62.9 W on 93.4 ohm
+    (Fig. 4.15): the points are the peak voltages ``sqrt(P R)`` they imply.
+    """
+    fig = Figure(figsize=(6.4, 4.2))
+    ax = fig.add_subplot()
+    for R_e, P_pk, col in ((23.4, 104.3, "C0"), (93.4, 62.9, "C1")):
+        res = R._bench("mmr", 3.0, 0.005, R_e, 4, 1e-4,
+                       tuple(sorted((("k_h", k_h), ("eta", R.ETA_MMR)))))
+        keep = res.t >= 2.0 / 3.0
+        t = res.t[keep] - res.t[keep][0]
+        ax.plot(t, res.signals["V_gen"][keep], color=col, lw=1,
+                label=f"shockfmu, {R_e:g} ohm")
+        ax.plot([0.02, 0.35], [math.sqrt(P_pk * R_e)] * 2, "o", color=col, mec="k",
+                label=f"thesis peak sqrt({P_pk:g} W x {R_e:g} ohm)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("load voltage [V]")
+    ax.set_title("ch. 4 MMR voltage, 3 Hz +-5 mm (Fig. 4.14, 4.15)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -25,11 +25,30 @@ def doc():
     return json.loads((DOCS / "validation.json").read_text())
 
 
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _same_numbers(a, b, rel=1.01e-4):
+    """Equal JSON-like data, numbers within ``rel`` (one unit in the 5th figure written)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same_numbers(a[k], b[k], rel) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same_numbers(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, (int, float)) and not isinstance(a, bool) and isinstance(b, (int, float)):
+        return a == pytest.approx(b, rel=rel, abs=1e-12)
+    return a == b
+
+
 def test_regenerated_files_match_the_committed_ones(regenerated):
-    # Both files are written by `shockfmu reproduce`; a stale commit fails here.
-    assert regenerated.read_text() == (DOCS / "validation.md").read_text()
-    assert (regenerated.with_suffix(".json").read_text()
-            == (DOCS / "validation.json").read_text())
+    # Both files are written by `shockfmu reproduce`; a stale commit fails here. Byte-equal
+    # on the machine that wrote them; another platform's libm may move the last written
+    # digit, which the comparison of the numbers allows (and nothing else).
+    md_new, md_old = regenerated.read_text(), (DOCS / "validation.md").read_text()
+    js_new = regenerated.with_suffix(".json").read_text()
+    js_old = (DOCS / "validation.json").read_text()
+    if md_new != md_old or js_new != js_old:
+        assert NUMBER.sub("#", md_new) == NUMBER.sub("#", md_old)
+        assert _same_numbers(json.loads(js_new), json.loads(js_old))
     for name in ("validation_ch2_loop.png", "validation_ch4_efficiency.png",
                  "validation_ch5_dead_zone.png", "validation_ch3_efficiency_damping.png",
                  "validation_ch4_voltage.png"):

@@ -83,7 +83,8 @@ def _markdown(data, head, img):
         f"- MMR efficiency: `eta = 0.9^4 = {ETA_MMR:.4f}` from ch. 4.2 (\"every engagement ... "
         "about 90 %\", four engagements in eta_t = eta_r eta_cl eta_b eta_p), no longer the "
         "0.65 picked from \"about 60 %\"; the efficiency rows of Fig. 4.16/4.17 are predictions.",
-        "- Ch. 2 friction: only `F_c` is refitted here (it comes out at the shipped 60 N); "
+        f"- Ch. 2 friction: only `F_c` is refitted here ({cal['rack_pinion']:.2f} N against the "
+        "shipped 60 N); "
         "`f_10 = 15 N`, `F_s = 90 N`, `k_v = 600 N s/m` stay as shipped. They were chosen "
         "together with `F_c` against the same C_eq and have no independent source: read them "
         "as assumptions, and the ch. 2 efficiency rows as depending on them.",

@@ -1,4 +1,4 @@
-"""The ``shockfmu`` command: build, bench, cosim, reproduce, identify, doctor."""
+"""The ``shockfmu`` command: build, bench, cosim, sweep, reproduce, identify, doctor."""
 
 import argparse
 import os
@@ -82,6 +82,12 @@ def _cmd_cosim(args):
     return cosim_cli.main(args.rest)
 
 
+def _cmd_sweep(args):
+    from shockfmu.sweep import cli as sweep_cli
+
+    return sweep_cli.main(args.rest)
+
+
 def _cmd_identify(args):
     from shockfmu.identify import cli as identify_cli
 
@@ -131,6 +137,11 @@ def build_parser():
                                      "absorber, ISO class C road at 30 mph, 60 s",
                        add_help=False)
     c.set_defaults(func=_cmd_cosim, passthrough=True)
+
+    sw = sub.add_parser("sweep", help="design sweep: many co-simulations of one system on a "
+                                      "dask cluster; --plot DIR draws the trade-offs",
+                        add_help=False)
+    sw.set_defaults(func=_cmd_sweep, passthrough=True)
 
     i = sub.add_parser("identify", help="from measured data to a better model", add_help=False)
     i.set_defaults(func=_cmd_identify, passthrough=True)

@@ -349,6 +349,10 @@ def local_cluster(workers):
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             host="127.0.0.1", dashboard_address=None,
+                            # No dashboard; the scheduler's HTTP routes on a free port of
+                            # the loopback interface.
+                            scheduler_kwargs={"dashboard": False,
+                                              "dashboard_address": "127.0.0.1:0"},
                             silence_logs=logging.ERROR)
 
 

@@ -141,6 +141,7 @@ class RunStore:
         """Write ``rows`` (dicts with the schema's columns) as one part file, atomically."""
         if not rows:
             return None
+        self.parts.mkdir(parents=True, exist_ok=True)
         cols = {f.name: [r.get(f.name) for r in rows] for f in self.schema}
         table = pa.Table.from_pydict(cols, schema=self.schema)
         path = self.parts / f"part-{self._seq:06d}.parquet"
@@ -163,4 +164,8 @@ class RunStore:
         for f in files:
             if f.parent == self.parts:
                 f.unlink(missing_ok=True)
+        try:
+            self.parts.rmdir()  # empty now, unless another process is writing into it
+        except OSError:
+            pass
         return dest

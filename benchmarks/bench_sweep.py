@@ -36,8 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "ssp" / "quarter_car_mmr.ssd"
 
 
-def sweep_file(directory, runs, stop_time, lo=5.0, hi=500.0):
-    path = Path(directory) / "bench.toml"
+def sweep_file(directory, runs, stop_time, lo=5.0, hi=500.0, name="bench"):
+    path = Path(directory) / f"{name}.toml"
     path.write_text(f"""
 [sweep]
 name = "bench"
@@ -85,7 +85,8 @@ def sweep(spec, workers, tmp):
     client = Client(cluster)
     start = time.perf_counter() - t0
     try:
-        warm = load_sweep(sweep_file(Path(tmp), workers, 1.0, lo=1000.0, hi=2000.0))
+        warm = load_sweep(sweep_file(Path(tmp), workers, 2.0, lo=1000.0, hi=2000.0,
+                                     name=f"warm{workers}"))
         run_sweep(warm, Path(tmp) / f"warm{workers}", client=client, progress=False)
         out = run_sweep(spec, Path(tmp) / f"w{workers}", client=client, progress=False)
     finally:

@@ -21,7 +21,10 @@ The overhead of the machinery is the sweep's time per run at 1 worker less
 the ``kept`` run alone, relative to the ``kept`` run.  The issue's targets:
 below 5 % of a 10 s scenario's wall time, and at least 1.8 x the
 throughput at 2 workers on a 2-core machine (other load on the machine
-lowers the second figure).
+lowers the second figure).  *Runs in progress on average* (the runs' summed
+wall time over the sweep's) tells how well the workers are kept busy,
+whatever else the machine runs: 1 and 2 when nothing waits for the
+scheduler.
 """
 
 from __future__ import annotations
@@ -79,6 +82,7 @@ def sweep(spec, workers, tmp):
 
     from shockfmu.sweep.run import local_cluster, run_sweep
     from shockfmu.sweep.spec import load_sweep
+    from shockfmu.sweep.store import read_runs
 
     t0 = time.perf_counter()
     cluster = local_cluster(workers)
@@ -93,7 +97,8 @@ def sweep(spec, workers, tmp):
         client.close()
         cluster.close()
     assert out.ok == len(spec.runs()), out.format()
-    return out.wall_time, start
+    busy = sum(read_runs(Path(tmp) / f"w{workers}").column("wall_time").to_pylist())
+    return out.wall_time, start, busy / out.wall_time
 
 
 def main(argv=None):
@@ -109,17 +114,17 @@ def main(argv=None):
         spec = load_sweep(sweep_file(tmp, args.runs, args.stop_time))
         fresh, _ = alone(spec, False, args.repeat)
         kept, _ = alone(spec, True, args.repeat)
-        wall1, start1 = sweep(spec, 1, tmp)
-        wall2, start2 = sweep(spec, 2, tmp)
+        wall1, start1, busy1 = sweep(spec, 1, tmp)
+        wall2, start2, busy2 = sweep(spec, 2, tmp)
     n = args.runs
     per1 = wall1 / n
     print(f"scenario: MMR quarter car, {args.stop_time:g} s at 2 ms, {n} load resistances")
     print(f"alone, fresh master (FMUs extracted per run): {fresh:.3f} s per run")
     print(f"alone, FMUs kept extracted:                   {kept:.3f} s per run")
-    print(f"sweep, 1 worker:  {wall1:.2f} s, {n / wall1:.3f} runs/s, {per1:.3f} s per run "
-          f"(cluster start {start1:.2f} s)")
-    print(f"sweep, 2 workers: {wall2:.2f} s, {n / wall2:.3f} runs/s "
-          f"(cluster start {start2:.2f} s)")
+    print(f"sweep, 1 worker:  {wall1:.2f} s, {n / wall1:.3f} runs/s, {per1:.3f} s per run, "
+          f"runs in progress on average {busy1:.2f} (cluster start {start1:.2f} s)")
+    print(f"sweep, 2 workers: {wall2:.2f} s, {n / wall2:.3f} runs/s, "
+          f"runs in progress on average {busy2:.2f} (cluster start {start2:.2f} s)")
     print(f"throughput 2 workers / 1 worker: {wall1 / wall2:.2f} x")
     print(f"sweep machinery per run: {per1 - kept:+.3f} s = {100 * (per1 - kept) / kept:+.1f} % "
           f"of the run alone with FMUs kept; {100 * (per1 - fresh) / fresh:+.1f} % against a "

@@ -60,13 +60,30 @@ def test_smoke_sweep_runs_and_plots(tmp_path, capsys):
 def test_one_and_two_workers_give_identical_rows(tmp_path):
     # The same FMUs, start values and step sequence give the same floating-point results
     # whichever process runs them and whatever it ran before: exact equality also shows
-    # that reusing the extracted FMUs leaks no state from one run into the next.
+    # that reusing the extracted FMUs leaks no state from one run into the next.  The two
+    # workers are an existing cluster, reached by its address as with --scheduler.
+    from shockfmu.ssp.ssd import read_ssd
+
     spec = load_sweep(SMOKE)
     one = run_sweep(spec, tmp_path / "one", workers=1, progress=False)
-    two = run_sweep(spec, tmp_path / "two", workers=2, progress=False)
+    cluster = local_cluster(2)
+    try:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        two = run_sweep(spec, tmp_path / "two", scheduler=cluster.scheduler_address,
+                        progress=False)
+    finally:
+        cluster.close()
     assert one.ok == two.ok == 12
     a, b = result_rows(tmp_path / "one"), result_rows(tmp_path / "two")
     assert a == b and len(a) == 12
+    # And the same as the scenario run alone in this process by a fresh master.
+    run = spec.runs()[7]
+    system = read_ssd(spec.system)
+    for key, value in run.start_values.items():
+        comp, _, var = key.partition(".")
+        system.component(comp).parameters[var] = value
+    alone = run_scenario(system, spec.stop_time, spec.step, spec.settle, reuse_fmus=False)
+    assert {m: a[run.run_id][m] for m in spec.metrics} == {m: alone[m] for m in spec.metrics}
 
 
 def test_killed_worker_loses_no_finished_row_and_rerun_completes(tmp_path, client):

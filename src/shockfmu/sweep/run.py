@@ -420,6 +420,7 @@ def run_sweep(spec, out_dir, workers=None, scheduler=None, client=None, progress
                               key=f"shockfmu-run-{r.run_id}-{tag}", pure=False)
             by_key[f.key] = r
             futures.append(f)
+        bar.t0 = time.perf_counter()  # throughput of the runs, not of the cluster's start
         try:
             for batch in as_completed(futures).batches():
                 rows = [_row_of(f, by_key[f.key], spec) for f in batch]

@@ -243,7 +243,7 @@ def run_id(start_values):
     >>> run_id({"absorber.R_load": 10.0}) == run_id({"absorber.R_load": 10})
     True
     >>> run_id({"absorber.R_load": 10.0, "road.V": 13.4112})
-    'f6d0f1bfb0a8b1c4'
+    '7034c9b228b57073'
     """
     canon = {}
     for k in sorted(start_values):

@@ -64,4 +64,5 @@ def test_crashing_fmu_is_a_failed_row_and_the_sweep_goes_on(tmp_path):
     assert [r["status"] for r in rows] == ["ok", "failed", "failed"]
     assert outcome.ok == 1 and outcome.failed == 2
     for r in rows[1:]:
-        assert r["error"].startswith("KilledWorker")
+        assert r["error"].startswith("the worker process died each time it ran this run")
+        assert "KilledWorker" in r["error"]

@@ -89,7 +89,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
                     if d is None:
                         import tempfile
 
-                        root = Path(_WORKER_DIR.get("dir") or tempfile.gettempdir())
+                        root = Path(_WORKER_DIR.get("dir") or _local_dir())
                         d = extract(source, unzipdir=tempfile.mkdtemp(
                             prefix="shockfmu-sweep-", dir=root))
                         with_module = Path(d) / "resources" / "slavemodule.txt"
@@ -455,10 +455,15 @@ def _row_of(future, run, spec):
     try:
         return future.result()
     except Exception as exc:  # KilledWorker, a lost connection, ...
-        row = {"run_id": run.run_id, "index": run.index, **run.values,
-               **{m: None for m in spec.metrics}, "status": "failed",
-               "error": f"{type(exc).__name__}: {exc}", "wall_time": None, "worker": None}
-        return row
+        from distributed import KilledWorker
+
+        error = f"{type(exc).__name__}: {exc}"
+        if isinstance(exc, KilledWorker):
+            error = ("the worker process died each time it ran this run (an FMU that "
+                     "crashes its process?); " + error)
+        return {"run_id": run.run_id, "index": run.index, **run.values,
+                **{m: None for m in spec.metrics}, "status": "failed", "error": error,
+                "wall_time": None, "worker": None}
 
 
 def check_scheduler(address):

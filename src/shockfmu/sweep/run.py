@@ -216,6 +216,21 @@ def _local_dir():
     return _WORKER_DIR["tmp"]
 
 
+class _IgnoreInterrupt(WorkerPlugin):
+    """Ctrl-C is for the client: the local workers it started are closed by it."""
+
+    name = "shockfmu-sweep-ignore-sigint"
+    idempotent = True
+
+    def setup(self, worker=None):
+        import signal
+
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except ValueError:  # not the main thread: nothing to do
+            pass
+
+
 def _task(plugin_name, index, rid, values, start_values):
     """The dask task: find this sweep's plugin on the worker and run one point."""
     from distributed import get_worker
@@ -405,6 +420,7 @@ def run_sweep(spec, out_dir, workers=None, scheduler=None, client=None, progress
         else:
             own_cluster = local_cluster(workers or len(os.sched_getaffinity(0)))
             client = own_client = Client(own_cluster)
+            client.register_plugin(_IgnoreInterrupt())
     system = read_ssd(spec.system)
     for key, value in spec.fixed.items():
         _set_start_values(system, {key: value})

@@ -28,7 +28,7 @@ def test_bad_input_is_an_fmi_error_and_the_unit_goes_on(fmus, tmp_path, name):
         st = u.set(R_load=bad)
         assert st == ERROR, (bad, u.log)
         assert any("R_load" in m for m in u.messages(ERROR))
-    assert u.set(R_load=10.0, v=0.1) == OK
+    assert u.set(R_load=10.0, v=0.02) == OK  # (slow enough for the rectifiers' ratings)
     assert u.step(0.0, 1e-3) == OK
     st, (F,) = u.get("F")
     assert st == OK and math.isfinite(F)

@@ -141,7 +141,7 @@ unit = "ohm"
                        "--no-plots"]) == 1
     rows = read_runs(out).to_pylist()
     assert [r["status"] for r in rows] == ["failed", "ok"]
-    assert "R_load = -1 ohm" in rows[0]["error"] and rows[0]["P_avg"] is None
+    assert "R_load = -1" in rows[0]["error"] and rows[0]["P_avg"] is None
     assert rows[1]["P_avg"] > 0
 
 

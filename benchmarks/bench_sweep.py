@@ -7,7 +7,8 @@
 The scenario: the MMR quarter car (``ssp/quarter_car_mmr.ssd``) at a 2 ms
 step, ``--stop-time`` seconds long, swept over ``--runs`` load resistances.
 
-* *alone*: the same scenario run in this process, one run after another;
+* *alone*: the sweep's own runs (every load resistance once, after one warm-up run)
+  in this process, one run after another;
   ``fresh`` builds a new master that extracts the FMUs again (what one
   ``shockfmu cosim`` does), ``kept`` keeps them extracted as a sweep worker
   does (:func:`shockfmu.sweep.run.run_scenario`).
@@ -58,14 +59,18 @@ unit = "ohm"
     return path
 
 
-def alone(spec, reuse, repeat):
+def alone(spec, reuse):
+    """Mean wall time [s] of the sweep's runs, each once, in this process.
+
+    The same runs as the sweep: the run time depends on the load (the clutch's
+    events), so a few of them would not stand for the sweep's mean.
+    """
     from shockfmu.ssp.ssd import read_ssd
     from shockfmu.sweep.run import run_scenario
 
     times = []
     runs = spec.runs()
-    for i in range(repeat + 1):  # the first one warms up imports and caches
-        r = runs[i % len(runs)]
+    for i, r in enumerate([runs[0]] + runs):  # the first one warms up imports and caches
         system = read_ssd(spec.system)
         for key, value in r.start_values.items():
             comp, _, var = key.partition(".")
@@ -74,7 +79,7 @@ def alone(spec, reuse, repeat):
         run_scenario(system, spec.stop_time, spec.step, spec.settle, reuse_fmus=reuse)
         if i:
             times.append(time.perf_counter() - t0)
-    return statistics.median(times), times
+    return statistics.fmean(times), times
 
 
 def sweep(spec, workers, tmp):
@@ -105,15 +110,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--stop-time", type=float, default=10.0)
-    ap.add_argument("--repeat", type=int, default=3, help="runs alone per variant")
     args = ap.parse_args(argv)
 
     from shockfmu.sweep.spec import load_sweep
 
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         spec = load_sweep(sweep_file(tmp, args.runs, args.stop_time))
-        fresh, _ = alone(spec, False, args.repeat)
-        kept, _ = alone(spec, True, args.repeat)
+        fresh, _ = alone(spec, False)
+        kept, _ = alone(spec, True)
         wall1, start1, busy1 = sweep(spec, 1, tmp)
         wall2, start2, busy2 = sweep(spec, 2, tmp)
     n = args.runs

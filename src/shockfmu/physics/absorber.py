@@ -140,7 +140,7 @@ class AbsorberBase:
         }
         self.s.update(self._trans_state())
         self.s["E_stored0"] = self.stored_energy()
-        self._trial = None  # (state, t, h, inputs, result) of the step evaluate() took
+        self._trial = None  # (state, h, inputs, result) of the step evaluate() took
         self.evaluate()
 
     def get_state(self):
@@ -245,10 +245,9 @@ class AbsorberBase:
         self._trial = None
         F = None
         if h > 0.0:
-            t = s["t"]
-            res = self._advance(t, h, v, R, f_fric)
+            res = self._advance(s["t"], h, v, R, f_fric)
             if not isinstance(res, str):
-                self._trial = (s, t, h, tuple(inp), res)
+                self._trial = (s, h, tuple(inp), res)
                 F = res[1]
         self._write_outputs(v, R, f_fric, F)
 
@@ -319,7 +318,7 @@ class AbsorberBase:
             J_jump = m_rack * dv
             J_tr, E_load, E_loss_tr, msg = self._trans_step(h, v, R)
             if msg:
-                return msg
+                return f"{msg} at t = {t:.6g} s"
             # Housing terms with v constant over the step.
             J_fric = f_fric * h
             J_hyst = 0.0
@@ -356,15 +355,14 @@ class AbsorberBase:
         trial = self._trial
         self._trial = None
         old = self.s
-        if (trial is not None and trial[0] is old and trial[2] == h
-                and trial[3] == tuple(inp)):
-            res = trial[4]  # evaluate() took this very step already
+        if trial is not None and trial[0] is old and trial[1] == h and trial[2] == tuple(inp):
+            res = trial[3]  # evaluate() took this very step already
             res[0]["t"] = t + h  # the host's time (its grid may round differently)
         else:
             res = self._advance(t, h, v, R, f_fric)
             if isinstance(res, str):
-                return res if " at t = " in res else f"{res} at t = {t:.6g} s"
-        new, F_mean = res
+                return res
+        new = res[0]  # the outputs after the step are the values at t + h
         saved_outputs = list(self.outputs)
         self.s = new
         try:

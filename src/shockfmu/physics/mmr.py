@@ -244,6 +244,10 @@ class _RectifierBase(AbsorberBase):
             E += 0.5 * p["K_c"] * s["phi"] ** 2
         return E
 
+    def _inductive(self, R_tot):
+        """Whether the current is a state: an inductance in a closed circuit."""
+        return self.p["L"] > 0.0 and R_tot < math.inf
+
     def _electrical(self, v_s, R, R_tot):
         """Generator current [A] and load voltage [V] at rotating-side speed ``v_s``.
 
@@ -592,7 +596,7 @@ class _RectifierBase(AbsorberBase):
         p = self.p
         m = self.m_s
         n = self.n
-        use_L = p["L"] > 0.0 and R_tot < math.inf
+        use_L = self._inductive(R_tot)
         K = p["K_c"] if mode == 1 else 0.0
         C = p["C_c"] if mode == 1 else 0.0
         clamp = 0.0 if mode == 2 else 1.0
@@ -617,8 +621,7 @@ class _RectifierBase(AbsorberBase):
         C = p["C_c"] if mode == 1 else 0.0
         f = p["f_10"] if z0[1] > 0.0 else 0.0
         if not compliant and mode == 1:
-            b = [0.0, 0.0, (self.n * p["k_e"] * u / p["L"]
-                            if p["L"] > 0.0 and R_tot < math.inf else 0.0)]
+            b = [0.0, 0.0, self.n * p["k_e"] * u / p["L"] if self._inductive(R_tot) else 0.0]
         else:
             clamp = 0.0 if mode == 2 else 1.0
             b = [clamp * u, (C * u - f) / self.m_s,

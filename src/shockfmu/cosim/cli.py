@@ -59,24 +59,24 @@ def _param(item):
         return name.strip(), value  # a String parameter (e.g. a profile file)
 
 
-def _positive_float(text):
+def _finite_float(text, strict):
+    """``float(text)``, finite and > 0 (``strict``) or >= 0, for argparse."""
     try:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: not a number") from None
-    if not (math.isfinite(x) and x > 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    if not (math.isfinite(x) and (x > 0 if strict else x >= 0)):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: must be a finite number {'>' if strict else '>='} 0")
     return x
+
+
+def _positive_float(text):
+    return _finite_float(text, strict=True)
 
 
 def _non_negative_float(text):
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: not a number") from None
-    if not (math.isfinite(x) and x >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number >= 0")
-    return x
+    return _finite_float(text, strict=False)
 
 
 def _positive_int(text):

@@ -443,22 +443,15 @@ def compile_front(build_dir=None):
     compiler = _front_compiler()
     if compiler is None:
         return None
-    code = FRONT_SOURCE.read_bytes()
-    digest = hashlib.sha256(code + repr((compiler, FRONT_CFLAGS, FRONT_LIBS)).encode()
-                            ).hexdigest()[:16]
+    from shockfmu.fmu.hosts import compile_cached
+
     build_dir = Path(build_dir) if build_dir is not None else _front_cache_dir()
-    build_dir.mkdir(parents=True, exist_ok=True)
-    lib = build_dir / f"shockfmu_front-{digest}.so"
-    if lib.is_file():
-        return lib
-    tmp = build_dir / f".shockfmu_front-{digest}-{os.getpid()}.so"
-    cmd = [*compiler, *FRONT_CFLAGS, "-o", str(tmp), str(FRONT_SOURCE), *FRONT_LIBS]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        tmp.unlink(missing_ok=True)
-        raise BuildError(f"compiling the FMU front failed ({' '.join(cmd)}):\n{proc.stderr}")
-    os.replace(tmp, lib)
-    return lib
+    try:
+        return compile_cached(compiler, FRONT_CFLAGS, FRONT_SOURCE, FRONT_LIBS, build_dir,
+                              "shockfmu_front", ".so")
+    except subprocess.CalledProcessError as exc:
+        raise BuildError(f"compiling the FMU front failed ({' '.join(exc.cmd)}):\n"
+                         f"{exc.stderr}") from None
 
 
 # ------------------------------------------------------------------- building

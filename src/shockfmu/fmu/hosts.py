@@ -60,6 +60,7 @@ __all__ = [
     "HostWarning",
     "communication_points",
     "compile_c_host",
+    "compile_cached",
     "find_c_compiler",
     "find_libpython",
     "host_environment",
@@ -719,6 +720,53 @@ def find_c_compiler():
     return None
 
 
+def compile_cached(compiler, cflags, source, libs, build_dir, stem, suffix=""):
+    """Compile ``source`` into ``build_dir/<stem>-<hash><suffix>``, reusing an earlier build.
+
+    The hash covers the source, the compiler and the flags. The compiler writes
+    to a private name that is then renamed: concurrent builds never see a
+    half-written file.
+
+    Parameters
+    ----------
+    compiler, cflags, libs : list of str
+        The compiler command, its flags before ``-o`` and what follows the source.
+    source : path-like
+        The C source file.
+    build_dir : path-like
+        Where the result goes (created if missing).
+    stem, suffix : str
+        Name of the result around the hash (``suffix`` e.g. ``".so"``).
+
+    Returns
+    -------
+    Path
+        The compiled file.
+
+    Raises
+    ------
+    subprocess.CalledProcessError
+        If the compiler fails; ``cmd`` and ``stderr`` carry its words.
+    """
+    source = Path(source)
+    digest = hashlib.sha256(
+        source.read_bytes() + repr((compiler, cflags, libs)).encode()
+    ).hexdigest()[:16]
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    out = build_dir / f"{stem}-{digest}{suffix}"
+    if out.is_file() and os.access(out, os.X_OK):
+        return out
+    tmp = build_dir / f".{stem}-{digest}-{os.getpid()}{suffix}"
+    cmd = [*compiler, *cflags, "-o", str(tmp), str(source), *libs]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        raise subprocess.CalledProcessError(proc.returncode, cmd, proc.stdout, proc.stderr)
+    os.replace(tmp, out)
+    return out
+
+
 def compile_c_host(build_dir, source=None):
     """Compile the C importer ``fmu_host``, reusing an earlier build.
 
@@ -755,29 +803,15 @@ def compile_c_host(build_dir, source=None):
             "no C compiler: set CC or install cc/gcc/clang to build the C FMI host",
             host="c_host",
         )
-    code = source.read_bytes()
-    digest = hashlib.sha256(
-        code + repr((compiler, C_HOST_CFLAGS, C_HOST_LIBS)).encode()
-    ).hexdigest()[:16]
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
-    exe = build_dir / f"fmu_host-{digest}"
-    if exe.is_file() and os.access(exe, os.X_OK):
-        return exe
-    # Compile to a private name, then rename: concurrent builds never see
-    # a half-written executable.
-    tmp = build_dir / f".fmu_host-{digest}-{os.getpid()}"
-    cmd = [*compiler, *C_HOST_CFLAGS, "-o", str(tmp), str(source), *C_HOST_LIBS]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        tmp.unlink(missing_ok=True)
+    try:
+        return compile_cached(compiler, C_HOST_CFLAGS, source, C_HOST_LIBS, build_dir,
+                              "fmu_host")
+    except subprocess.CalledProcessError as exc:
         raise HostError(
-            f"compiling the C host failed ({shlex.join(cmd)}):\n{proc.stderr}",
+            f"compiling the C host failed ({shlex.join(exc.cmd)}):\n{exc.stderr}",
             host="c_host",
-            stderr=proc.stderr,
-        )
-    os.replace(tmp, exe)
-    return exe
+            stderr=exc.stderr,
+        ) from None
 
 
 def _default_build_dir():

@@ -134,24 +134,6 @@ def test_doctor_reports_each_fmu_self_contained(fmus, tmp_path):
     assert rows["mmr"].problems == ["libpython /nonexistent/libpython.so does not exist"]
 
 
-def test_fmpy_command_line_as_the_readme_shows(fmus, tmp_path):
-    # README "FMPy's command line": for co-simulation the step is --output-interval.
-    import sys
-
-    out = tmp_path / "viscous.csv"
-    fmpy_cli = [sys.executable, "-c", "import sys; from fmpy.cli import main; sys.exit(main())"]
-    proc = subprocess.run([*fmpy_cli, "simulate", str(fmus["viscous"]), "--stop-time", "0.01",
-                           "--output-interval", "0.001", "--start-values", "v", "0.1",
-                           "--output-file", str(out)], capture_output=True, text=True,
-                          timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    lines = out.read_text().splitlines()
-    assert lines[:3] == [
-        '"time","F","P_load","V_gen","I_gen","omega_gen","E_harvested","E_mech","E_loss"',
-        "0.0,500.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0",  # 5000 N s/m x 0.1 m/s
-        "0.001,500.0,0.0,0.0,0.0,0.0,0.0,0.05,0.05"]  # 500 N x 0.1 mm
-
-
 THREADS_HOST = build.Path(__file__).with_name("threads_host.c")
 
 

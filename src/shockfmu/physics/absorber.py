@@ -57,7 +57,28 @@ F_, P_LOAD, V_GEN, I_GEN, OMEGA, E_HARV, E_MECH, E_LOSS = range(8)
 
 
 def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.1):
-    """Parameter declarations shared by every variant, with variant defaults."""
+    """Parameter declarations shared by every variant, with variant defaults.
+
+    Parameters
+    ----------
+    m_rack : float
+        Default mass moving rigidly with the input [kg].
+    k_v : float
+        Default viscous friction of casing and guides [N s/m].
+    F_c : float
+        Default Coulomb friction [N].
+    F_s : float
+        Default static (Stribeck peak) friction [N].
+    v_s : float
+        Default Stribeck velocity [m/s].
+    x_max : float
+        Default half travel of the absorber [m].
+
+    Returns
+    -------
+    tuple of Var
+        The declarations, in order.
+    """
     return (
         Var("m_rack", "kg", "Mass moving rigidly with the input (rack, casing)", m_rack, min=0.0),
         Var("k_v", "N.s/m", "Viscous friction coefficient of casing and guides", k_v, min=0.0),
@@ -144,13 +165,25 @@ class AbsorberBase:
         self.evaluate()
 
     def get_state(self):
-        """Every internal state, JSON-serialisable."""
+        """Every internal state, JSON-serialisable.
+
+        Returns
+        -------
+        dict
+            ``{"s": internal states, "inputs": [...], "outputs": [...]}`` (SI units).
+        """
         s = dict(self.s)
         s["hist"] = [list(r) for r in self.s["hist"]]
         return {"s": s, "inputs": list(self.inputs), "outputs": list(self.outputs)}
 
     def set_state(self, state):
-        """Restore a state returned by :meth:`get_state` exactly."""
+        """Restore a state returned by :meth:`get_state` exactly.
+
+        Parameters
+        ----------
+        state : dict
+            A value of :meth:`get_state`.
+        """
         s = dict(state["s"])
         s["hist"] = [list(r) for r in s["hist"]]
         self.s = s
@@ -159,13 +192,25 @@ class AbsorberBase:
         self.outputs[:] = state["outputs"]
 
     def stored_energy(self):
-        """Kinetic + magnetic + elastic energy [J] stored now, incl. the rack and offset terms."""
+        """Kinetic + magnetic + elastic energy [J] stored now, incl. the rack and offset terms.
+
+        Returns
+        -------
+        float
+            Stored energy [J].
+        """
         s = self.s
         return (0.5 * self.p["m_rack"] * s["v_prev"] ** 2
                 + self.p["F_offset"] * s["travel"] + self._trans_stored())
 
     def energy_ledger(self):
-        """Energy terms [J] since the start: ``mech = harvested + loss + stored_change``."""
+        """Energy terms [J] since the start: ``mech = harvested + loss + stored_change``.
+
+        Returns
+        -------
+        dict of str to float
+            ``mech``, ``harvested``, ``loss``, ``stored_change`` [J].
+        """
         s = self.s
         return {
             "mech": s["E_mech"],
@@ -176,7 +221,18 @@ class AbsorberBase:
 
     # --- inputs ---------------------------------------------------------------
     def check_inputs(self, t):
-        """``None`` when the inputs are admissible at ``t``, else a message naming the input."""
+        """``None`` when the inputs are admissible at ``t``, else a message naming the input.
+
+        Parameters
+        ----------
+        t : float
+            Time of the check, for the message [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` or the message (a bad value, or ``x`` outside ``+-x_max``).
+        """
         msg = check_inputs(self.INPUTS, self.inputs, t)
         if msg:
             return msg
@@ -347,6 +403,19 @@ class AbsorberBase:
 
         Afterwards the outputs are the values at ``t + h`` (see the module
         docstring for the force port).
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else the message of what failed (the FMU reports it as
+            ``fmi2Error``).
         """
         inp = self.inputs
         v = inp[1]

@@ -26,12 +26,42 @@ INCH = 0.0254  # m per in
 
 
 def lead_angle(lead, d_p):
-    """Lead angle [rad] of a screw of ``lead`` [m] and pitch diameter ``d_p`` [m]."""
+    """Lead angle [rad] of a screw of ``lead`` [m] and pitch diameter ``d_p`` [m].
+
+    Parameters
+    ----------
+    lead : float
+        Advance per revolution [m].
+    d_p : float
+        Pitch diameter [m].
+
+    Returns
+    -------
+    float
+        Lead angle ``theta = atan(lead / (pi d_p))`` [rad].
+    """
     return math.atan(lead / (math.pi * d_p))
 
 
 def dead_zone_margin(lead, d_p, mu_t, mu_b):
-    """``tan(theta) - (mu_t + mu_b) / (1 - mu_t mu_b)``; > 0 outside the dead zone."""
+    """``tan(theta) - (mu_t + mu_b) / (1 - mu_t mu_b)``; > 0 outside the dead zone.
+
+    Parameters
+    ----------
+    lead : float
+        Advance per revolution [m].
+    d_p : float
+        Pitch diameter [m].
+    mu_t : float
+        Friction coefficient of the screw contact [-].
+    mu_b : float
+        Friction coefficient of the thrust bearing [-].
+
+    Returns
+    -------
+    float
+        The margin [-]; ``-inf`` when ``mu_t mu_b >= 1``.
+    """
     if mu_t * mu_b >= 1.0:
         return -math.inf
     return math.tan(lead_angle(lead, d_p)) - (mu_t + mu_b) / (1.0 - mu_t * mu_b)
@@ -39,6 +69,22 @@ def dead_zone_margin(lead, d_p, mu_t, mu_b):
 
 def check_dead_zone(lead, d_p, mu_t, mu_b):
     """Raise :class:`DesignError` when the design is inside the dead zone (ch. 5.2.2).
+
+    Parameters
+    ----------
+    lead : float
+        Advance per revolution [m].
+    d_p : float
+        Pitch diameter [m].
+    mu_t : float
+        Friction coefficient of the screw contact [-].
+    mu_b : float
+        Friction coefficient of the thrust bearing [-].
+
+    Raises
+    ------
+    DesignError
+        When ``tan(theta) <= (mu_t + mu_b) / (1 - mu_t mu_b)``, naming the values.
 
     Examples
     --------
@@ -62,7 +108,24 @@ def check_dead_zone(lead, d_p, mu_t, mu_b):
 
 
 def backdrive_efficiency(lead, d_p, mu_t, mu_b):
-    """Efficiency of nut force -> shaft torque: ``tan(theta - rho_t - rho_b) / tan(theta)``."""
+    """Efficiency of nut force -> shaft torque: ``tan(theta - rho_t - rho_b) / tan(theta)``.
+
+    Parameters
+    ----------
+    lead : float
+        Advance per revolution [m].
+    d_p : float
+        Pitch diameter [m].
+    mu_t : float
+        Friction coefficient of the screw contact [-].
+    mu_b : float
+        Friction coefficient of the thrust bearing [-].
+
+    Returns
+    -------
+    float
+        Back-driving efficiency [-] (negative inside the dead zone).
+    """
     theta = lead_angle(lead, d_p)
     rho = math.atan(mu_t) + math.atan(mu_b)
     return math.tan(theta - rho) / math.tan(theta)
@@ -72,6 +135,18 @@ def backdrive_efficiency(lead, d_p, mu_t, mu_b):
 
 def thread_diameters(d, p):
     """Minor and pitch diameters of a 60-degree thread: ``d - 1.299038 p``, ``d - 0.649519 p``.
+
+    Parameters
+    ----------
+    d : float
+        Major diameter (any length unit; the results are in the same) [in or m].
+    p : float
+        Thread pitch, same unit as ``d`` [in or m].
+
+    Returns
+    -------
+    tuple of float
+        Minor and pitch diameter, in the unit of ``d`` [in or m].
 
     Examples
     --------
@@ -85,6 +160,26 @@ def required_life(stroke_in=4.0, strokes_per_cycle=2.0, cycles_per_hour=36000.0,
                   hours_per_day=3.0, days_per_year=365.0, years=6.0):
     """Required travel life [in] (ch. 5.2.1 i).
 
+    Parameters
+    ----------
+    stroke_in : float
+        Stroke [in].
+    strokes_per_cycle : float
+        Strokes per vibration cycle [-].
+    cycles_per_hour : float
+        Vibration cycles per hour of driving [1/h].
+    hours_per_day : float
+        Driving per day [h].
+    days_per_year : float
+        Driving days per year [1/year].
+    years : float
+        Service life [year].
+
+    Returns
+    -------
+    float
+        Travel the screw must survive [in].
+
     Examples
     --------
     >>> required_life()
@@ -95,6 +190,18 @@ def required_life(stroke_in=4.0, strokes_per_cycle=2.0, cycles_per_hour=36000.0,
 
 def thrust_load(P_lbf=115.0, mu=0.2):
     """Thrust load on the screw [lbf]: ``F_a = P mu`` (ch. 5.2.1 ii).
+
+    Parameters
+    ----------
+    P_lbf : float
+        Radial load on the nut [lbf].
+    mu : float
+        Friction coefficient that turns it into thrust [-].
+
+    Returns
+    -------
+    float
+        Thrust load ``F_a`` [lbf].
 
     Examples
     --------
@@ -107,6 +214,20 @@ def thrust_load(P_lbf=115.0, mu=0.2):
 def rated_dynamic_load(life_in, P_t_lbf, reference_life_in=1.0e6):
     """Rated dynamic axial load [lbf] for the life: ``(Life / 1e6 in)^(1/3) P_t`` (ch. 5.2.1 iii).
 
+    Parameters
+    ----------
+    life_in : float
+        Required travel life [in].
+    P_t_lbf : float
+        Thrust load [lbf].
+    reference_life_in : float
+        Travel life at which the rating is given [in].
+
+    Returns
+    -------
+    float
+        Rated dynamic axial load [lbf].
+
     Examples
     --------
     >>> round(rated_dynamic_load(required_life(), thrust_load()), 1)
@@ -116,5 +237,18 @@ def rated_dynamic_load(life_in, P_t_lbf, reference_life_in=1.0e6):
 
 
 def screw_rpm(v_in_s, lead_in):
-    """Screw speed [rev/min] for a nut speed [in/s] and lead [in]: ``60 v / lead``."""
+    """Screw speed [rev/min] for a nut speed [in/s] and lead [in]: ``60 v / lead``.
+
+    Parameters
+    ----------
+    v_in_s : float
+        Nut speed [in/s].
+    lead_in : float
+        Lead [in].
+
+    Returns
+    -------
+    float
+        Screw speed [rev/min].
+    """
     return 60.0 * v_in_s / lead_in

@@ -15,10 +15,21 @@ import math
 def dahl_step(z0, v, h, x_hyst):
     """Advance the Dahl state over ``h`` with constant ``v``.
 
+    Parameters
+    ----------
+    z0 : float
+        Normalised Dahl state at the start of the step [-] (between -1 and 1).
+    v : float
+        Sliding velocity held over the step [m/s].
+    h : float
+        Step [s].
+    x_hyst : float
+        Hysteresis length, the travel over which the state saturates [m].
+
     Returns
     -------
     z1 : float
-        State at the end of the step.
+        State at the end of the step [-].
     zint : float
         Integral of ``z`` over the step [s] (for the dissipated energy).
     """

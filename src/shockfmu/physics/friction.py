@@ -21,7 +21,18 @@ import math
 
 
 def sign(v):
-    """Sign of ``v`` with ``sign(0) = 0`` (a resting contact carries no sliding friction)."""
+    """Sign of ``v`` with ``sign(0) = 0`` (a resting contact carries no sliding friction).
+
+    Parameters
+    ----------
+    v : float
+        Velocity [m/s].
+
+    Returns
+    -------
+    float
+        -1, 0 or 1 [-].
+    """
     if v > 0.0:
         return 1.0
     if v < 0.0:
@@ -31,6 +42,26 @@ def sign(v):
 
 def stribeck(v, F_c, F_s, v_s, q, k_v):
     """Friction force of the Stribeck model [N], opposing ``v``.
+
+    Parameters
+    ----------
+    v : float
+        Sliding velocity [m/s].
+    F_c : float
+        Coulomb friction force [N].
+    F_s : float
+        Static (breakaway) friction force [N]; a value above ``F_c`` adds the Stribeck hump.
+    v_s : float
+        Stribeck velocity [m/s].
+    q : float
+        Exponent of the Stribeck curve [-].
+    k_v : float
+        Viscous friction coefficient [N s/m].
+
+    Returns
+    -------
+    float
+        Friction force [N], of the sign of ``v`` (0 at rest).
 
     Examples
     --------

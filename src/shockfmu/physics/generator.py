@@ -22,6 +22,20 @@ import math
 def generator_damping(k_t, k_e, R):
     """Rotational damping coefficient of the generator [N m s/rad]: ``c_m = k_t k_e / R``.
 
+    Parameters
+    ----------
+    k_t : float
+        Torque constant [N m/A].
+    k_e : float
+        Back-EMF constant [V s/rad].
+    R : float
+        Total circuit resistance (coil plus load) [ohm].
+
+    Returns
+    -------
+    float
+        Damping coefficient ``c_m`` [N m s/rad].
+
     Examples
     --------
     >>> round(generator_damping(0.055, 0.07, 1.8), 6)
@@ -45,7 +59,7 @@ def generator_rated_power(U_m, I_n, r_i):
     Returns
     -------
     float
-        ``P_g = U_m I_n - 2 I_n^2 r_i`` (thesis ch. 3 eq. 3).
+        ``P_g = U_m I_n - 2 I_n^2 r_i`` [W] (thesis ch. 3 eq. 3).
 
     Examples
     --------
@@ -58,12 +72,43 @@ def generator_rated_power(U_m, I_n, r_i):
 
 
 def generator_rated_voltage(U_m, I_n, r_i):
-    """Terminal voltage [V] as a generator at nominal speed and current: ``U_m - 2 I_n r_i``."""
+    """Terminal voltage [V] as a generator at nominal speed and current: ``U_m - 2 I_n r_i``.
+
+    Parameters
+    ----------
+    U_m : float
+        Nominal (motor) voltage [V].
+    I_n : float
+        Nominal current [A].
+    r_i : float
+        Internal resistance [ohm].
+
+    Returns
+    -------
+    float
+        Terminal voltage ``U_m - 2 I_n r_i`` [V].
+    """
     return U_m - 2.0 * I_n * r_i
 
 
 def back_emf_constant_from_rating(U_m, I_n, r_i, n_rpm):
     """Back-EMF constant [V s/rad] from a motor rating: ``(U_m - I_n r_i) / omega_n``.
+
+    Parameters
+    ----------
+    U_m : float
+        Nominal (motor) voltage [V].
+    I_n : float
+        Nominal current [A].
+    r_i : float
+        Internal resistance [ohm].
+    n_rpm : float
+        Nominal speed [rev/min].
+
+    Returns
+    -------
+    float
+        Back-EMF constant ``k_e`` [V s/rad].
 
     Examples
     --------

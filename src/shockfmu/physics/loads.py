@@ -125,7 +125,19 @@ class SkyhookController(_StatelessUnit):
             raise ParameterError(f"R_min = {p['R_min']:g} ohm > R_max = {p['R_max']:g} ohm")
 
     def resistance_for(self, c):
-        """Load resistance [ohm] that gives damping ``c`` [N s/m], clipped to the range."""
+        """Load resistance [ohm] that gives damping ``c`` [N s/m], clipped to the range.
+
+        Parameters
+        ----------
+        c : float
+            Wanted damping at the rod [N s/m].
+
+        Returns
+        -------
+        float
+            Load resistance between ``R_min`` and ``R_max`` [ohm]; ``R_max`` when ``c`` is at or
+            below the open-circuit damping ``c_0``.
+        """
         p = self.p
         if c <= p["c_0"]:
             return p["R_max"]

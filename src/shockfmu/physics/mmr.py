@@ -102,6 +102,19 @@ def overrun(v0, T, c, m, f):
     the generator damping ``c`` vanishes (open circuit, ``c ~ 1/R``), where
     the textbook form ``(v0 + f/c) exp(-a t) - f/c`` cancels catastrophically.
 
+    Parameters
+    ----------
+    v0 : float
+        Speed at the start [m/s].
+    T : float
+        Duration [s].
+    c : float
+        Damping seen at the rod [N s/m].
+    m : float
+        Mass seen at the rod [kg].
+    f : float
+        Constant friction force [N].
+
     Returns
     -------
     v1, int_v, int_v2 : float
@@ -129,6 +142,24 @@ def overrun_time(v0, u, c, m, f):
     """Time [s] for the free deceleration of :func:`overrun` to bring ``v0`` down to ``u``.
 
     ``inf`` when it never gets there (``u = 0`` without friction).
+
+    Parameters
+    ----------
+    v0 : float
+        Speed at the start [m/s].
+    u : float
+        Speed to reach [m/s].
+    c : float
+        Damping seen at the rod [N s/m].
+    m : float
+        Mass seen at the rod [kg].
+    f : float
+        Constant friction force [N].
+
+    Returns
+    -------
+    float
+        Time to reach ``u`` [s]; 0 when ``v0 <= u``, ``inf`` when never.
     """
     if v0 <= u:
         return 0.0

@@ -19,7 +19,18 @@ DIRECT = ("x", "v", "R_load", "R_jounce", "R_rebound")
 
 
 def absorber_inputs(R_load_start):
-    """Input declaration of every absorber (same names, units and ranges)."""
+    """Input declaration of every absorber (same names, units and ranges).
+
+    Parameters
+    ----------
+    R_load_start : float
+        Start value of the ``R_load`` input, the variant's default load [ohm].
+
+    Returns
+    -------
+    tuple of Var
+        ``x``, ``v``, ``R_load``, ``R_jounce``, ``R_rebound`` (the port contract's inputs).
+    """
     return (
         Var("x", "m", "Extension of the absorber from its static position", 0.0),
         Var("v", "m/s", "Rate of extension of the absorber (positive in rebound)", 0.0),

@@ -18,6 +18,18 @@ step so that a step costs two small matrix-vector products.
 def solve(A, b):
     """Solve ``A x = b`` for a small dense matrix (lists) by Gaussian elimination.
 
+    Parameters
+    ----------
+    A : list of list of float
+        Square matrix, row by row [any unit].
+    b : list of float
+        Right-hand side [any unit].
+
+    Returns
+    -------
+    list of float
+        The solution ``x`` [unit of b / unit of A].
+
     Raises
     ------
     ZeroDivisionError
@@ -108,10 +120,18 @@ def midpoint_propagator2(a00, a01, a10, a11, h):
     lists and a generic elimination it is cheap enough to build a propagator
     for every event segment instead of caching it.
 
+    Parameters
+    ----------
+    a00, a01, a10, a11 : float
+        Entries of the system matrix ``A`` [1/s].
+    h : float
+        Step [s].
+
     Returns
     -------
     tuple of float
-        ``(P00, P01, P10, P11, G00, G01, G10, G11)``.
+        ``(P00, P01, P10, P11, G00, G01, G10, G11)``: state propagator [-] and input
+        propagator [s].
 
     Examples
     --------
@@ -132,7 +152,24 @@ def midpoint_propagator2(a00, a01, a10, a11, h):
 
 
 def apply(P, G, z, b):
-    """``P z + G b`` for small lists."""
+    """``P z + G b`` for small lists.
+
+    Parameters
+    ----------
+    P : list of list of float
+        State propagator [-].
+    G : list of list of float
+        Input propagator [s].
+    z : list of float
+        State [state units].
+    b : list of float
+        Input (constant over the step) [state units / s].
+
+    Returns
+    -------
+    list of float
+        The state after the step [state units].
+    """
     n = len(z)
     out = [0.0] * n
     for i in range(n):
@@ -157,7 +194,20 @@ class PropagatorCache:
         self.data = {}
 
     def get(self, key, build):
-        """Cached value for ``key``, built with ``build()`` on a miss."""
+        """Cached value for ``key``, built with ``build()`` on a miss.
+
+        Parameters
+        ----------
+        key : hashable
+            What the value was built from (step, mode, parameters).
+        build : callable
+            ``build()`` makes the value on a miss.
+
+        Returns
+        -------
+        object
+            The cached or newly built value.
+        """
         val = self.data.get(key)
         if val is None:
             if len(self.data) >= self.maxsize:
@@ -167,11 +217,30 @@ class PropagatorCache:
         return val
 
     def find(self, key):
-        """Cached value for ``key`` or ``None`` (no closure to build on the hot path)."""
+        """Cached value for ``key`` or ``None`` (no closure to build on the hot path).
+
+        Parameters
+        ----------
+        key : hashable
+            What the value was built from.
+
+        Returns
+        -------
+        object or None
+            The cached value, ``None`` on a miss.
+        """
         return self.data.get(key)
 
     def put(self, key, val):
-        """Store ``val`` under ``key``, dropping the oldest entry when full."""
+        """Store ``val`` under ``key``, dropping the oldest entry when full.
+
+        Parameters
+        ----------
+        key : hashable
+            What the value was built from.
+        val : object
+            The value to keep.
+        """
         if len(self.data) >= self.maxsize:
             self.data.pop(next(iter(self.data)))
         self.data[key] = val

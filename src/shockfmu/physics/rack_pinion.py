@@ -55,7 +55,26 @@ from shockfmu.physics.unit import Var
 
 
 def generator_parameters(k_e, k_t, L, R_internal, J_m):
-    """Declarations of the generator parameters with the variant's defaults."""
+    """Declarations of the generator parameters with the variant's defaults.
+
+    Parameters
+    ----------
+    k_e : float
+        Default back-EMF constant [V s/rad].
+    k_t : float
+        Default torque constant [N m/A].
+    L : float
+        Default coil inductance [H].
+    R_internal : float
+        Default coil resistance [ohm].
+    J_m : float
+        Default inertia of rotor and gearhead [kg m^2].
+
+    Returns
+    -------
+    tuple of Var
+        The declarations ``k_e``, ``k_t``, ``L``, ``R_internal``, ``J_m``.
+    """
     return (
         Var("k_e", "V.s/rad", "Back-EMF constant of the generator", k_e, min=0.0, strict_min=True),
         Var("k_t", "N.m/A", "Torque constant of the generator", k_t, min=0.0, strict_min=True),
@@ -67,6 +86,19 @@ def generator_parameters(k_e, k_t, L, R_internal, J_m):
 
 def current_step(i0, e, R_tot, L, h):
     """Exact current over ``h`` for constant EMF ``e`` (scalar RL circuit).
+
+    Parameters
+    ----------
+    i0 : float
+        Current at the start [A].
+    e : float
+        EMF held over the step [V].
+    R_tot : float
+        Total circuit resistance [ohm] (``inf``: open circuit).
+    L : float
+        Coil inductance [H] (0: the current follows ``e / R_tot`` at once).
+    h : float
+        Step [s].
 
     Returns
     -------

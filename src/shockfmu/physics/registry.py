@@ -45,7 +45,23 @@ VEHICLE_PARAMETERS = {
 
 
 def absorber_class(name):
-    """Core class of absorber ``name``."""
+    """Core class of absorber ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Variant name (``rack_pinion``, ``mmr``, ``ball_screw_mmr``, ``viscous``).
+
+    Returns
+    -------
+    type
+        The core class.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name, listing the known ones.
+    """
     try:
         return ABSORBERS[name]
     except KeyError:
@@ -53,10 +69,36 @@ def absorber_class(name):
 
 
 def make(name, **params):
-    """Build the core of absorber ``name`` with ``params``."""
+    """Build the core of absorber ``name`` with ``params``.
+
+    Parameters
+    ----------
+    name : str
+        Variant name.
+    **params : float
+        Parameter values by name, in the units of the variant's ``PARAMETERS`` [SI].
+
+    Returns
+    -------
+    AbsorberBase
+        The core, validated and evaluated at rest.
+    """
     return absorber_class(name)(**params)
 
 
 def parameters(name, overrides=None):
-    """Complete parameter dict of ``name`` with ``overrides`` applied (validated)."""
+    """Complete parameter dict of ``name`` with ``overrides`` applied (validated).
+
+    Parameters
+    ----------
+    name : str
+        Variant name.
+    overrides : mapping of str to float, optional
+        Values that replace the defaults, in the declared units [SI].
+
+    Returns
+    -------
+    dict of str to float
+        Every parameter of the variant [SI, as declared].
+    """
     return check_parameters(absorber_class(name).PARAMETERS, dict(overrides or {}))

@@ -26,6 +26,18 @@ WAVEFORMS = {0: "sine", 1: "chirp", 2: "multisine", 3: "csv"}
 def read_profile_csv(path, column="displacement"):
     """Read ``time`` and ``column`` from a CSV file with a header row.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    column : str
+        Header of the displacement column.
+
+    Returns
+    -------
+    ts, xs : list of float
+        Strictly increasing times [s] and the column's values [m].
+
     Raises
     ------
     ParameterError
@@ -123,7 +135,18 @@ class BenchRig:
         self.evaluate()
 
     def motion(self, t):
-        """``(x, v)`` at time ``t``."""
+        """``(x, v)`` at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        tuple of float
+            Displacement [m] and velocity [m/s] of the actuator.
+        """
         p = self.p
         X = p["amplitude"]
         if self.kind == 0:
@@ -165,20 +188,46 @@ class BenchRig:
         self.outputs[0], self.outputs[1] = self.motion(self.t)
 
     def check_inputs(self, t):
-        """No inputs: always admissible."""
+        """No inputs: always admissible.
+
+        Parameters
+        ----------
+        t : float
+            Time of the check [s] (unused).
+        """
         return None
 
     def step(self, t, h):
-        """Advance to ``t + h``."""
+        """Advance to ``t + h``.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s].
+        """
         self.t = t + h
         self.evaluate()
         return None
 
     def get_state(self):
-        """The time is the whole state."""
+        """The time is the whole state.
+
+        Returns
+        -------
+        dict
+            ``{"t": time [s]}``.
+        """
         return {"t": self.t}
 
     def set_state(self, state):
-        """Restore the time."""
+        """Restore the time.
+
+        Parameters
+        ----------
+        state : dict
+            A value of :meth:`get_state`.
+        """
         self.t = state["t"]
         self.evaluate()

@@ -23,17 +23,63 @@ import math
 
 
 def rack_pinion_ratio(k_h, k_b, r_pinion):
-    """Generator speed per rack speed [rad/m]: ``k_h k_b / r``."""
+    """Generator speed per rack speed [rad/m]: ``k_h k_b / r``.
+
+    Parameters
+    ----------
+    k_h : float
+        Planetary gearhead ratio [-].
+    k_b : float
+        Bevel gear ratio [-].
+    r_pinion : float
+        Pinion radius [m].
+
+    Returns
+    -------
+    float
+        ``n = k_h k_b / r`` [rad/m].
+    """
     return k_h * k_b / r_pinion
 
 
 def ball_screw_ratio(lead, k_h=1.0):
-    """Generator speed per nut speed [rad/m]: ``2 pi k_h / lead``."""
+    """Generator speed per nut speed [rad/m]: ``2 pi k_h / lead``.
+
+    Parameters
+    ----------
+    lead : float
+        Ball-screw lead [m/rev].
+    k_h : float
+        Gearhead ratio after the screw [-] (1: none).
+
+    Returns
+    -------
+    float
+        ``n = 2 pi k_h / lead`` [rad/m].
+    """
     return 2.0 * math.pi * k_h / lead
 
 
 def driven_mass_ch2(J_G, J_m, k_h, r_pinion, eta):
     """Equivalent mass of the driven part in ch. 2 [kg]: ``(J_G + J_m k_h^2) / (r^2 eta)``.
+
+    Parameters
+    ----------
+    J_G : float
+        Inertia of the gears on the pinion side [kg m^2].
+    J_m : float
+        Inertia of rotor and gearhead on the motor side [kg m^2].
+    k_h : float
+        Gearhead ratio [-].
+    r_pinion : float
+        Pinion radius [m].
+    eta : float
+        Transmission efficiency [-].
+
+    Returns
+    -------
+    float
+        Equivalent mass at the rack [kg].
 
     Examples
     --------
@@ -44,7 +90,28 @@ def driven_mass_ch2(J_G, J_m, k_h, r_pinion, eta):
 
 
 def flywheel_mass_ch4(J_m, J_g, J_b, k_h, k_b, r_pinion):
-    """Equivalent mass of the unidirectionally rotating parts (ch. 4 eq. 8) [kg]."""
+    """Equivalent mass of the unidirectionally rotating parts (ch. 4 eq. 8) [kg].
+
+    Parameters
+    ----------
+    J_m : float
+        Inertia of rotor and gearhead [kg m^2].
+    J_g : float
+        Inertia of the gears between the bevel gear and the gearhead [kg m^2].
+    J_b : float
+        Inertia of the bevel gear [kg m^2].
+    k_h : float
+        Gearhead ratio [-].
+    k_b : float
+        Bevel gear ratio [-].
+    r_pinion : float
+        Pinion radius [m].
+
+    Returns
+    -------
+    float
+        ``m_s`` at the rack [kg].
+    """
     return (J_m * k_h ** 2 * k_b ** 2 + J_g * k_b ** 2 + J_b) / r_pinion ** 2
 
 
@@ -53,6 +120,28 @@ def equivalent_damping(k_h, k_t, k_e, r_pinion, eta, R, k_v=0.0):
 
     ``C_eq = k_h^2 k_t k_e / (r^2 eta R) + k_v`` with ``R`` the total circuit
     resistance (internal + external).
+
+    Parameters
+    ----------
+    k_h : float
+        Gearhead ratio [-].
+    k_t : float
+        Torque constant [N m/A].
+    k_e : float
+        Back-EMF constant [V s/rad].
+    r_pinion : float
+        Pinion radius [m].
+    eta : float
+        Transmission efficiency [-].
+    R : float
+        Total circuit resistance [ohm].
+    k_v : float
+        Viscous friction added [N s/m].
+
+    Returns
+    -------
+    float
+        ``C_eq`` [N s/m].
 
     Examples
     --------
@@ -65,5 +154,18 @@ def equivalent_damping(k_h, k_t, k_e, r_pinion, eta, R, k_v=0.0):
 
 
 def virtual_stiffness(m_eq, omega):
-    """Negative "virtual stiffness" of an inertia under sine motion: ``K_eq = -m_eq omega^2``."""
+    """Negative "virtual stiffness" of an inertia under sine motion: ``K_eq = -m_eq omega^2``.
+
+    Parameters
+    ----------
+    m_eq : float
+        Equivalent mass [kg].
+    omega : float
+        Angular frequency of the motion [rad/s].
+
+    Returns
+    -------
+    float
+        ``K_eq`` [N/m].
+    """
     return -m_eq * omega * omega

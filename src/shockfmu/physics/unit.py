@@ -84,7 +84,20 @@ class Var:
     inf_ok: bool = False  # +inf admissible (an open circuit's resistance)
 
     def check(self, value, where=""):
-        """Return ``None`` when ``value`` is admissible, else a message."""
+        """Return ``None`` when ``value`` is admissible, else a message.
+
+        Parameters
+        ----------
+        value : float
+            The value, in the variable's unit [unit of the Var].
+        where : str
+            Text put after the value in a message (for instance `` at t = 0.1 s``).
+
+        Returns
+        -------
+        str or None
+            ``None`` when admissible, else ``"name = value...: must be ..."``.
+        """
         v = value
         if not isinstance(v, (int, float)) or isinstance(v, bool):
             return f"{self.name} = {v!r}{where}: must be a number [{self.unit}]"
@@ -171,6 +184,20 @@ def check_inputs(spec, values, t):
 
     The hot path (every input admissible) builds no text: a cheap range test
     per input, the message only for an input that fails it.
+
+    Parameters
+    ----------
+    spec : sequence of Var
+        Declarations of the inputs, in port order.
+    values : sequence of float
+        The inputs' values, in the declared units [unit of each Var].
+    t : float
+        Time for the message [s].
+
+    Returns
+    -------
+    str or None
+        ``None`` or the message.
     """
     for var, v in zip(spec, values):
         lo = var.min

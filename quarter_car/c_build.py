@@ -30,7 +30,13 @@ STAMP_PATH = "resources/build_stamp.txt"
 
 
 def source_stamp():
-    """Hash of what the FMU is built from: the C source, its modelDescription, the flags."""
+    """Hash of what the FMU is built from: the C source, its modelDescription, the flags.
+
+    Returns
+    -------
+    str
+        The SHA-256 hex digest.
+    """
     h = hashlib.sha256()
     for f in ("quarter_car.c", "modelDescription.xml"):
         h.update((SOURCE_DIR / f).read_bytes() + b"\0")
@@ -106,6 +112,7 @@ def ensure_c_quarter_car(dest_dir, cc=None, force=False):
     Parameters
     ----------
     dest_dir : str or Path
+        Folder of the FMU.
     cc : str, optional
         C compiler (see :func:`build_c_quarter_car`).
     force : bool

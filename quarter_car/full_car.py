@@ -62,6 +62,20 @@ def static_tire_loads(m_s, a, b, m_u_f, m_u_r):
     Half the sprung weight's axle share (front ``b / (a + b)``, rear
     ``a / (a + b)``) plus the corner's unsprung weight.
 
+    Parameters
+    ----------
+    m_s : float
+        Sprung mass of the whole car [kg].
+    a, b : float
+        Distances of the centre of gravity from the front and the rear axle [m].
+    m_u_f, m_u_r : float
+        Unsprung mass of one front and one rear corner [kg].
+
+    Returns
+    -------
+    list of float
+        Static load of each tire [N].
+
     Examples
     --------
     >>> [round(w, 3) for w in static_tire_loads(1000.0, 1.0, 1.0, 50.0, 50.0)]
@@ -234,7 +248,14 @@ class FullCar:
         self.evaluate()
 
     def get_state(self):
-        """Every internal state, JSON-serialisable."""
+        """Every internal state, JSON-serialisable.
+
+        Returns
+        -------
+        dict
+            Time [s], the state vector (displacements [m], velocities [m/s], road heights [m]),
+            switch count, inputs, outputs and the step the integrator cached.
+        """
         # h_last decides whether the integrator caches a propagator (a repeated
         # step) or takes the uncached flow, which rounds differently: it is state.
         return {"t": self.t, "y": list(self.y), "switches": self.switches,
@@ -242,7 +263,13 @@ class FullCar:
                 "h_last": self.sys._h_last, "h_prev": self._h_prev}
 
     def set_state(self, state):
-        """Restore a state returned by :meth:`get_state` exactly."""
+        """Restore a state returned by :meth:`get_state` exactly.
+
+        Parameters
+        ----------
+        state : dict
+            A value of :meth:`get_state`.
+        """
         self.t = float(state["t"])
         self.y = tuple(float(s) for s in state["y"])
         self.switches = int(state["switches"])
@@ -253,7 +280,18 @@ class FullCar:
 
     # --- evaluation -------------------------------------------------------------
     def check_inputs(self, t):
-        """``None`` when the inputs are finite numbers, else a message naming the input."""
+        """``None`` when the inputs are finite numbers, else a message naming the input.
+
+        Parameters
+        ----------
+        t : float
+            Time of the check, for the message [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` or the message.
+        """
         return check_inputs(self.INPUTS, self.inputs, t)
 
     def evaluate(self):
@@ -287,7 +325,20 @@ class FullCar:
 
     # --- stepping ---------------------------------------------------------------
     def step(self, t, h):
-        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
+        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s]; longer than ``h_max`` it is split into substeps.
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else the message (a bad step, or an integration failure).
+        """
         if h <= 0.0 or not math.isfinite(h):
             return f"step h = {h!r} s at t = {t:.6g} s: must be > 0"
         (F1, F2, F3, F4, r1, dr1, r2, dr2, r3, dr3, r4, dr4) = self.inputs
@@ -333,6 +384,18 @@ class FullCar:
 
 def preset(name, **overrides):
     """Parameters of a named full-car preset, with overrides.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PRESETS`.
+    **overrides : float
+        Parameter values replacing the preset's [SI, as declared].
+
+    Returns
+    -------
+    dict of str to float
+        The parameters [SI, as declared].
 
     Raises
     ------

@@ -194,7 +194,14 @@ class QuarterCar:
         self.evaluate()
 
     def get_state(self):
-        """Every internal state, JSON-serialisable."""
+        """Every internal state, JSON-serialisable.
+
+        Returns
+        -------
+        dict
+            Time [s], the state vector (displacements [m], velocities [m/s], road heights [m]),
+            switch count, inputs, outputs and the step the integrator cached.
+        """
         # h_last decides whether the integrator caches a propagator (a repeated
         # step) or takes the uncached flow, which rounds differently: it is state.
         return {"t": self.t, "y": list(self.y), "switches": self.switches,
@@ -202,7 +209,13 @@ class QuarterCar:
                 "h_last": self.sys._h_last}
 
     def set_state(self, state):
-        """Restore a state returned by :meth:`get_state` exactly."""
+        """Restore a state returned by :meth:`get_state` exactly.
+
+        Parameters
+        ----------
+        state : dict
+            A value of :meth:`get_state`.
+        """
         self.t = float(state["t"])
         self.y = tuple(float(s) for s in state["y"])
         self.switches = int(state["switches"])
@@ -212,7 +225,18 @@ class QuarterCar:
 
     # --- evaluation -------------------------------------------------------------
     def check_inputs(self, t):
-        """``None`` when the inputs are finite numbers, else a message naming the input."""
+        """``None`` when the inputs are finite numbers, else a message naming the input.
+
+        Parameters
+        ----------
+        t : float
+            Time of the check, for the message [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` or the message.
+        """
         return check_inputs(self.INPUTS, self.inputs, t)
 
     def evaluate(self):
@@ -238,7 +262,20 @@ class QuarterCar:
         self._ff = self.sys.phi(0, h)[1]
 
     def step(self, t, h):
-        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
+        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s]; longer than ``h_max`` it is split into substeps.
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else the message (a bad step, or an integration failure).
+        """
         z_r, dz_r, F = self.inputs
         z_s, z_u, dz_s, dz_u, _ = self.y
         k_t, c_t, W, h_max = self._k
@@ -284,12 +321,13 @@ def preset(name, **overrides):
     ----------
     name : str
         A key of :data:`PRESETS`.
-    **overrides
-        Parameter values replacing the preset's.
+    **overrides : float
+        Parameter values replacing the preset's [SI, as declared].
 
     Returns
     -------
-    dict
+    dict of str to float
+        The parameters [SI, as declared].
 
     Raises
     ------

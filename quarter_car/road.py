@@ -73,6 +73,7 @@ def iso_gd0(road_class):
     Returns
     -------
     float
+        Displacement PSD at ``n0 = 0.1 cycle/m`` [m^3].
 
     Examples
     --------
@@ -131,7 +132,7 @@ def harmonic_sum(c):
     Returns
     -------
     list of float
-        ``N`` samples.
+        ``N`` samples [unit of c].
 
     Notes
     -----
@@ -178,12 +179,12 @@ def unit_table(seed, n_points, dx, n_lo, n_hi, w):
     n_lo, n_hi : float
         Band [cycle/m].
     w : float
-        Waviness (ISO 8608: 2).
+        Waviness (ISO 8608: 2) [-].
 
     Returns
     -------
     list of float
-        ``n_points + 1`` heights (the last repeats the first, for the
+        ``n_points + 1`` heights [m] (the last repeats the first, for the
         interpolation across the period).
     """
     key = (seed, n_points, dx, n_lo, n_hi, w)
@@ -224,12 +225,12 @@ def read_profile_csv(path, scale=1.0):
     path : str
         File path.
     scale : float
-        Factor applied to the heights.
+        Factor applied to the heights [-].
 
     Returns
     -------
     (list of float, list of float)
-        Abscissae (strictly increasing) and heights.
+        Abscissae (strictly increasing) [m] and heights [m, times scale].
 
     Raises
     ------
@@ -409,16 +410,34 @@ class RoadProfile:
         self.evaluate()
 
     def get_state(self):
-        """The state: the time (the profile is a pure function of it)."""
+        """The state: the time (the profile is a pure function of it).
+
+        Returns
+        -------
+        dict
+            ``{"t": time [s]}``.
+        """
         return {"t": self.t}
 
     def set_state(self, state):
-        """Restore a state returned by :meth:`get_state`."""
+        """Restore a state returned by :meth:`get_state`.
+
+        Parameters
+        ----------
+        state : dict
+            A value of :meth:`get_state`.
+        """
         self.t = float(state["t"])
         self.evaluate()
 
     def check_inputs(self, t):
-        """The road has no inputs: always ``None``."""
+        """The road has no inputs: always ``None``.
+
+        Parameters
+        ----------
+        t : float
+            Time of the check [s] (unused).
+        """
         return None
 
     # --- evaluation -------------------------------------------------------------
@@ -427,13 +446,31 @@ class RoadProfile:
         self.outputs[0], self.outputs[1] = self._at(self.t)
 
     def step(self, t, h):
-        """Advance to ``t + h``; ``None`` (the profile cannot fail)."""
+        """Advance to ``t + h``; ``None`` (the profile cannot fail).
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s].
+        """
         self.t = t = t + h
         self.outputs[0], self.outputs[1] = self._at(t)
         return None
 
     def at(self, t):
         """Road height [m] and rate [m/s] at time ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        tuple of float
+            ``(z_r, dz_r)``: height [m] and its rate [m/s].
 
         Examples
         --------

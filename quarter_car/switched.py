@@ -63,6 +63,18 @@ class WorkLimitError(ValueError):
 def mat_mul(A, B):
     """Product of two dense matrices given as lists of rows.
 
+    Parameters
+    ----------
+    A : list of list of float
+        Left factor, row by row [any unit].
+    B : list of list of float
+        Right factor, row by row [any unit].
+
+    Returns
+    -------
+    list of list of float
+        ``A B`` [product of the units].
+
     Examples
     --------
     >>> mat_mul([[1.0, 2.0], [3.0, 4.0]], [[0.0, 1.0], [1.0, 0.0]])
@@ -133,7 +145,18 @@ def expm(M):
 
 
 def taylor_degree(x):
-    """Smallest degree ``K`` with ``x^(K+1) / (K+1)! < 1e-18`` (``x <= 1/2``)."""
+    """Smallest degree ``K`` with ``x^(K+1) / (K+1)! < 1e-18`` (``x <= 1/2``).
+
+    Parameters
+    ----------
+    x : float
+        Norm bound of the scaled matrix [-].
+
+    Returns
+    -------
+    int
+        The degree ``K``.
+    """
     K = 1
     term = x * x / 2.0
     while term >= 1e-18 and K < EXPM_DEGREE:
@@ -211,7 +234,18 @@ class ContactSystem:
 
     # --- mode matrices ----------------------------------------------------------
     def rows(self, mode):
-        """Rows of ``[A_m, B_m]`` (``ny`` rows of length ``naug``) for a contact bitmask."""
+        """Rows of ``[A_m, B_m]`` (``ny`` rows of length ``naug``) for a contact bitmask.
+
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask (bit ``w`` set: tire ``w`` in contact).
+
+        Returns
+        -------
+        tuple of tuple of float
+            The rows [1/s and SI input gains], cached per mode.
+        """
         r = self._rows.get(mode)
         if r is not None:
             return r
@@ -270,10 +304,17 @@ class ContactSystem:
     def phi(self, mode, h):
         """Top ``ny`` rows of ``expm([[A_m, B_m], [0, 0]] h)`` and their straight-line function.
 
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask.
+        h : float
+            Step [s].
+
         Returns
         -------
         rows : tuple of tuple of float
-            ``Phi`` (``ny`` rows of length ``naug``).
+            ``Phi`` (``ny`` rows of length ``naug``) [-, s and SI input gains].
         apply : callable
             ``apply(*y, *u)`` returns the tuple ``Phi [y; u]``.
 
@@ -300,13 +341,41 @@ class ContactSystem:
 
     # --- contact functions ------------------------------------------------------
     def g(self, w, y, u):
-        """Would-be total force [N] of tire ``w`` (``>= 0`` means contact)."""
+        """Would-be total force [N] of tire ``w`` (``>= 0`` means contact).
+
+        Parameters
+        ----------
+        w : int
+            Tire index.
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+
+        Returns
+        -------
+        float
+            ``g_w`` [N].
+        """
         i, k_t, c_t, W = self.tires[w]
         nq = self.nq
         return W + k_t * (y[2 * nq + w] - y[i]) + c_t * (u[self.na + w] - y[nq + i])
 
     def mode_of(self, y, u):
-        """Contact bitmask of the state: bit ``w`` set when ``g_w >= 0``."""
+        """Contact bitmask of the state: bit ``w`` set when ``g_w >= 0``.
+
+        Parameters
+        ----------
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+
+        Returns
+        -------
+        int
+            The bitmask.
+        """
         mode = 0
         for w in range(self.nw):
             if self.g(w, y, u) >= 0.0:
@@ -326,6 +395,27 @@ class ContactSystem:
         The interval is split into ``p`` pieces with ``rate * tau / p <= 1/2``;
         each piece applies the Taylor polynomial of ``exp(A tau/p)`` by
         Horner's rule, with the degree from :func:`taylor_degree`.
+
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask.
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+        tau : float
+            Duration [s].
+
+        Returns
+        -------
+        list of float
+            State after ``tau`` [m, m/s, m].
+
+        Raises
+        ------
+        WorkLimitError
+            When more than ``MAX_PIECES`` pieces would be needed.
         """
         p = self.flow_pieces(mode, tau)  # builds the mode's rows
         A = self._apply_a[mode]
@@ -350,6 +440,18 @@ class ContactSystem:
         """Pieces :meth:`flow` splits ``tau`` into: fewest ``p >= 1`` with ``rate tau / p <= 1/2``.
 
         A float (``inf`` for a non-finite rate), so that a huge count is not built as an int.
+
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask.
+        tau : float
+            Duration [s].
+
+        Returns
+        -------
+        float
+            The number of pieces [-].
         """
         self.rows(mode)
         x = self._rate[mode] * tau
@@ -360,10 +462,19 @@ class ContactSystem:
     def advance(self, y, u, h):
         """State after ``h`` with inputs ``u`` held; ``y`` is not modified.
 
+        Parameters
+        ----------
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+        h : float
+            Step [s].
+
         Returns
         -------
         list of float
-            New state ``y``.
+            New state ``y`` [m, m/s, m].
         int
             Number of mode switches located in the step.
         """
@@ -381,6 +492,23 @@ class ContactSystem:
         """Number and length ``(n, hs)`` of the substeps :meth:`advance` splits ``h`` into.
 
         ``n = 1`` up to :attr:`h_max`, else the fewest substeps no longer than it.
+
+        Parameters
+        ----------
+        h : float
+            Communication step [s].
+
+        Returns
+        -------
+        n : int
+            Number of substeps.
+        hs : float
+            Their length [s].
+
+        Raises
+        ------
+        WorkLimitError
+            When more than ``MAX_SUBSTEPS`` would be needed.
         """
         h = float(h)
         if h != self._split[0]:
@@ -403,6 +531,24 @@ class ContactSystem:
         reused; without it a propagator not yet cached is replaced by
         :meth:`flow`, so that a master changing the step every time never
         pays for ``expm``.
+
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask.
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+        h : float
+            Step [s].
+        cache : bool
+            Whether to compute and keep the propagator of ``(mode, h)``.
+
+        Returns
+        -------
+        list of float
+            The trial state [m, m/s, m].
         """
         P = self._phi.get((mode, h))
         if P is None:
@@ -436,10 +582,23 @@ class ContactSystem:
         Locates the first crossing, switches the mode there and propagates the
         rest of the substep (repeatedly, up to :data:`MAX_SWITCHES`).
 
+        Parameters
+        ----------
+        mode : int
+            Contact bitmask at the start.
+        y : sequence of float
+            State ``y = [q, dq, r]`` [m, m/s, m].
+        y1 : sequence of float
+            The trial state after ``h`` in ``mode`` [m, m/s, m].
+        u : sequence of float
+            Held inputs ``u = [F, dz_r, 1]`` [N, m/s, -].
+        h : float
+            Substep [s].
+
         Returns
         -------
         list of float, int
-            State after ``h`` and the number of switches.
+            State after ``h`` [m, m/s, m] and the number of switches.
         """
         y0 = list(y)
         remaining = h
@@ -512,6 +671,16 @@ def compile_rows(rows):
 
     Terms with a zero coefficient are left out (adding an exact zero changes
     nothing); each sum is taken left to right, like the loops of the C twin.
+
+    Parameters
+    ----------
+    rows : sequence of sequence of float
+        The coefficients, one row per result [any unit].
+
+    Returns
+    -------
+    callable
+        ``f(*a)`` returning one float per row.
 
     Examples
     --------

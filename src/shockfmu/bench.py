@@ -44,7 +44,13 @@ class BenchResult:
     figures: dict = field(default_factory=dict)
 
     def report(self):
-        """The figures as text lines, the way the thesis states its bench results."""
+        """The figures as text lines, the way the thesis states its bench results.
+
+        Returns
+        -------
+        str
+            The lines ``shockfmu bench`` prints.
+        """
         f = self.figures
         lines = [
             f"bench test: {self.variant}, sine {self.frequency:g} Hz, +-{self.amplitude * 1e3:g} mm, "
@@ -67,7 +73,29 @@ class BenchResult:
 
 
 def sine_motion(frequency, amplitude, step, cycles):
-    """Communication times and the imposed ``x``, ``v`` at each of them."""
+    """Communication times and the imposed ``x``, ``v`` at each of them.
+
+    Parameters
+    ----------
+    frequency : float
+        Excitation frequency [Hz].
+    amplitude : float
+        Displacement amplitude [m].
+    step : float
+        Communication step [s], at most a tenth of the period.
+    cycles : float
+        Number of cycles [-].
+
+    Returns
+    -------
+    t, x, v : ndarray
+        Times [s], displacement [m] and velocity [m/s].
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive frequency or amplitude, or a step out of range.
+    """
     if not frequency > 0:
         raise ParameterError(f"frequency = {frequency!r} Hz: must be > 0")
     if not amplitude > 0:
@@ -199,7 +227,20 @@ def _figures(res, parameters, variant, step, E_end):
 
 
 def plot_bench(res, out_dir):
-    """Write the damping loop, force-velocity loop and power plots; return their paths."""
+    """Write the damping loop, force-velocity loop and power plots; return their paths.
+
+    Parameters
+    ----------
+    res : BenchResult
+        The run.
+    out_dir : str or path-like
+        Folder of the PNG files (created).
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``damping_loop``, ``force_velocity`` and ``power`` -> the written file.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -153,7 +153,13 @@ def _cmd_identify(args):
 
 
 def build_parser():
-    """The argument parser of ``shockfmu``."""
+    """The argument parser of ``shockfmu``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser with one sub-command per command of the README.
+    """
     ap = argparse.ArgumentParser(prog="shockfmu", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -215,7 +221,19 @@ def build_parser():
 
 
 def main(argv=None):
-    """Entry point of the ``shockfmu`` console script."""
+    """Entry point of the ``shockfmu`` console script.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``shockfmu``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 2 a shockfmu error (printed to stderr), else the
+        sub-command's own status.
+    """
     as_program = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()

@@ -20,7 +20,19 @@ DURATION = 30.0
 
 
 def headline(rows):
-    """Counts of the report: thesis numbers, predictions within tolerance, calibrations."""
+    """Counts of the report: thesis numbers, predictions within tolerance, calibrations.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of :func:`shockfmu.validation.rows.compute`.
+
+    Returns
+    -------
+    dict of str to int
+        ``rows``, ``thesis_numbers``, ``predictions``, ``predictions_within``,
+        ``calibrated_parameters`` and the other counts of the report's headline.
+    """
     with_thesis = [r for r in rows if r["thesis"] is not None]
     pred = [r for r in rows if r["kind"] == "prediction" and r["shockfmu"] is not None]
     return {
@@ -149,7 +161,7 @@ def write_validation(path="docs/validation.md", duration=DURATION):
         The Markdown file; ``validation.json`` is written beside it and the
         figures into ``img/`` beside it.
     duration : float
-        Seconds of road per speed for Table 1.1.
+        Road time per speed for Table 1.1 [s].
 
     Returns
     -------

@@ -146,7 +146,22 @@ class FMUInstance:
 
     # ------------------------------------------------------------ helpers
     def fail(self, call, status, time=None):
-        """Build the :class:`FMIStatusError` of a failed call (and mark the instance)."""
+        """Build the :class:`FMIStatusError` of a failed call (and mark the instance).
+
+        Parameters
+        ----------
+        call : str
+            Name of the FMI function, for the message.
+        status : int
+            The ``fmi2Status`` it returned.
+        time : float, optional
+            Simulation time of the call, for the message [s].
+
+        Returns
+        -------
+        FMIStatusError
+            The error, with the FMU's logged messages.
+        """
         if status >= _FATAL:
             self.phase = "fatal"  # FMI 2.0: no further call to any instance of the FMU
         elif status >= _ERROR and self.phase != "fatal":
@@ -154,17 +169,53 @@ class FMUInstance:
         return FMIStatusError(self.name, call, status, time, list(self.messages))
 
     def check(self, call, status, time=None):
-        """Raise :class:`FMIStatusError` if ``status`` is worse than ``fmi2Warning``."""
+        """Raise :class:`FMIStatusError` if ``status`` is worse than ``fmi2Warning``.
+
+        Parameters
+        ----------
+        call : str
+            Name of the FMI function, for the message.
+        status : int
+            The ``fmi2Status`` it returned.
+        time : float, optional
+            Simulation time of the call, for the message [s].
+
+        Raises
+        ------
+        FMIStatusError
+            For ``fmi2Discard`` and worse.
+        """
         if status > _WARNING:
             raise self.fail(call, status, time)
 
     def vrs(self, names):
-        """Value references of ``names`` as a ctypes ``fmi2ValueReference`` array."""
+        """Value references of ``names`` as a ctypes ``fmi2ValueReference`` array.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Variable names.
+
+        Returns
+        -------
+        ctypes array of c_uint
+            Their value references, in order [-].
+        """
         return _c_array(ctypes.c_uint, [self.interface.variables[n][0] for n in names])
 
     # ------------------------------------------------------------- lifecycle
     def setup(self, start_time, stop_time=None, tolerance=None):
-        """``fmi2SetupExperiment``."""
+        """``fmi2SetupExperiment``.
+
+        Parameters
+        ----------
+        start_time : float
+            Start time [s].
+        stop_time : float, optional
+            Stop time [s]; ``None`` declares none.
+        tolerance : float, optional
+            Relative tolerance for the FMU's own solver [-]; ``None`` declares none.
+        """
         f = self._fn.fmi2SetupExperiment
         self.check("fmi2SetupExperiment",
                    f(self.component, tolerance is not None, tolerance or 0.0, start_time,
@@ -177,7 +228,10 @@ class FMUInstance:
         Parameters
         ----------
         values : mapping of str to float, int, bool or str
-            Variable name -> value; the modelDescription type decides the call.
+            Variable name -> value, in the variable's declared unit [declared unit]; the
+            modelDescription type decides the call.
+        time : float, optional
+            Simulation time, for an error message [s].
 
         Raises
         ------
@@ -230,30 +284,67 @@ class FMUInstance:
             self.check(call, getattr(self._fn, call)(self.component, vr, len(items), val), time)
 
     def enter_initialization(self, time=None):
-        """``fmi2EnterInitializationMode``."""
+        """``fmi2EnterInitializationMode``.
+
+        Parameters
+        ----------
+        time : float, optional
+            Simulation time, for an error message [s].
+        """
         self.check("fmi2EnterInitializationMode",
                    self._fn.fmi2EnterInitializationMode(self.component), time)
 
     def exit_initialization(self, time=None):
-        """``fmi2ExitInitializationMode``."""
+        """``fmi2ExitInitializationMode``.
+
+        Parameters
+        ----------
+        time : float, optional
+            Simulation time, for an error message [s].
+        """
         self.check("fmi2ExitInitializationMode",
                    self._fn.fmi2ExitInitializationMode(self.component), time)
         self.phase = "initialized"
 
     # -------------------------------------------------------------- FMU state
     def get_state(self, time=None):
-        """A new ``fmi2FMUstate`` of the instance (free it with :meth:`free_state`)."""
+        """A new ``fmi2FMUstate`` of the instance (free it with :meth:`free_state`).
+
+        Parameters
+        ----------
+        time : float, optional
+            Simulation time, for an error message [s].
+
+        Returns
+        -------
+        ctypes.c_void_p
+            The state handle.
+        """
         state = ctypes.c_void_p()
         self.check("fmi2GetFMUstate",
                    self._fn.fmi2GetFMUstate(self.component, ctypes.byref(state)), time)
         return state
 
     def set_state(self, state, time=None):
-        """Restore a state from :meth:`get_state`."""
+        """Restore a state from :meth:`get_state`.
+
+        Parameters
+        ----------
+        state : ctypes.c_void_p
+            A handle from :meth:`get_state`.
+        time : float, optional
+            Simulation time, for an error message [s].
+        """
         self.check("fmi2SetFMUstate", self._fn.fmi2SetFMUstate(self.component, state), time)
 
     def free_state(self, state):
-        """Free a state from :meth:`get_state` (errors are only logged)."""
+        """Free a state from :meth:`get_state` (errors are only logged).
+
+        Parameters
+        ----------
+        state : ctypes.c_void_p
+            A handle from :meth:`get_state` (a null handle is ignored).
+        """
         if state:
             status = self._fn.fmi2FreeFMUstate(self.component, ctypes.byref(state))
             if status > _WARNING:
@@ -337,7 +428,18 @@ class FMUPool:
         return d
 
     def instantiate(self, interface):
-        """Create the :class:`FMUInstance` of one component."""
+        """Create the :class:`FMUInstance` of one component.
+
+        Parameters
+        ----------
+        interface : UnitInterface
+            The component's interface (name, FMU source, variables).
+
+        Returns
+        -------
+        FMUInstance
+            The instance, instantiated and kept in :attr:`instances`.
+        """
         inst = FMUInstance(interface, self._unzip(interface.source))
         self.instances[interface.name] = inst
         return inst

@@ -81,11 +81,28 @@ class UnitInterface:
     can_handle_variable_step: bool = True
 
     def unit_of(self, variable):
-        """Declared unit symbol of ``variable`` (``None`` when it has none)."""
+        """Declared unit symbol of ``variable`` (``None`` when it has none).
+
+        Parameters
+        ----------
+        variable : str
+            Variable name.
+
+        Returns
+        -------
+        str or None
+            The unit symbol.
+        """
         return self.variables[variable][3]
 
     def has_feedthrough(self):
-        """Whether any output depends directly on an input."""
+        """Whether any output depends directly on an input.
+
+        Returns
+        -------
+        bool
+            True when some output is declared to depend on an input.
+        """
         return any(self.feedthrough.values())
 
 
@@ -236,7 +253,13 @@ class AlgebraicLoop:
     connections: tuple
 
     def describe(self):
-        """One line: the units and the ports of the loop."""
+        """One line: the units and the ports of the loop.
+
+        Returns
+        -------
+        str
+            ``"algebraic loop through A, B (A.y, B.u)"``.
+        """
         ports = ", ".join(f"{c}.{v}" for c, v in self.ports)
         return f"algebraic loop through {', '.join(self.units)} ({ports})"
 

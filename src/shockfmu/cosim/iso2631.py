@@ -73,7 +73,7 @@ def wk_gain(f):
     Returns
     -------
     float or ndarray
-        ``|Wk(j 2 pi f)|`` (dimensionless).
+        ``|Wk(j 2 pi f)|`` [-].
 
     Examples
     --------

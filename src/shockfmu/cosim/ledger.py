@@ -74,6 +74,7 @@ def find_bonds(system, interfaces):
     Parameters
     ----------
     system : shockfmu.ssp.model.System
+        The system (components and connections).
     interfaces : dict
         Component name -> :class:`~shockfmu.cosim.graph.UnitInterface`.
 
@@ -137,13 +138,30 @@ class EnergyLedger:
         self._prev = [(0.0, 0.0)] * n
 
     def start(self, big):
-        """Remember the coupled values at the start time (``big``: output buffer)."""
+        """Remember the coupled values at the start time (``big``: output buffer).
+
+        Parameters
+        ----------
+        big : ctypes array of c_double
+            The master's buffer of all outputs [declared unit of each output].
+        """
         self._big = big
         self._prev = [(big[Jv], big[Jx] if Jx is not None else 0.0)
                       for _au, _iv, _iF, _vu, _iFv, Jv, Jx in self._b]
 
     def step(self, h):
-        """Book one macro step of length ``h``; returns ``[(dE_absorber, dE_vehicle)]``."""
+        """Book one macro step of length ``h``; returns ``[(dE_absorber, dE_vehicle)]``.
+
+        Parameters
+        ----------
+        h : float
+            The step just taken [s].
+
+        Returns
+        -------
+        list of tuple of float
+            Per bond the energy the step booked on the absorber and on the vehicle side [J].
+        """
         big = self._big
         out = []
         for k, (au, iv, iF, vu, iFv, Jv, Jx) in enumerate(self._b):
@@ -167,11 +185,23 @@ class EnergyLedger:
         return out
 
     def snapshot(self):
-        """The accumulated values (for rollback)."""
+        """The accumulated values (for rollback).
+
+        Returns
+        -------
+        tuple of list
+            Copies of the accumulated energies [J] and of the last coupled values.
+        """
         return (list(self.E_abs), list(self.E_veh), list(self.R_abs), list(self._prev))
 
     def restore(self, snap):
-        """Return to a :meth:`snapshot`."""
+        """Return to a :meth:`snapshot`.
+
+        Parameters
+        ----------
+        snap : tuple of list
+            A value of :meth:`snapshot`.
+        """
         self.E_abs, self.E_veh, self.R_abs, self._prev = (list(x) for x in snap)
 
     def report(self, values):
@@ -179,8 +209,14 @@ class EnergyLedger:
 
         Parameters
         ----------
-        values : dict
-            ``"component.variable"`` -> recorded array (start to end).
+        values : dict of str to ndarray
+            ``"component.variable"`` -> recorded values from start to end [declared units]
+            (the first and the last are used).
+
+        Returns
+        -------
+        LedgerReport
+            One :class:`BondEnergy` per bond.
         """
         entries = []
 
@@ -232,12 +268,29 @@ class LedgerReport:
     entries: list = field(default_factory=list)
 
     def total(self, attr):
-        """Sum of ``attr`` over the absorbers (``None`` if any is unknown)."""
+        """Sum of ``attr`` over the absorbers (``None`` if any is unknown).
+
+        Parameters
+        ----------
+        attr : str
+            A field of :class:`BondEnergy` (``E_mech``, ``E_coupling``, ...).
+
+        Returns
+        -------
+        float or None
+            The sum [J].
+        """
         vals = [getattr(e, attr) for e in self.entries]
         return None if any(v is None for v in vals) else float(sum(vals))
 
     def as_dict(self):
-        """Plain data: ``{"absorbers": [...], "total": {...}}``."""
+        """Plain data: ``{"absorbers": [...], "total": {...}}``.
+
+        Returns
+        -------
+        dict
+            Per absorber every energy of :class:`BondEnergy` and its closure, and their totals [J].
+        """
         keys = ["E_mech", "E_coupling", "E_vehicle", "E_harvested", "E_loss", "E_stored",
                 "interface_residual", "interface_residual_abs"]
         rows = []
@@ -248,7 +301,13 @@ class LedgerReport:
         return {"absorbers": rows, "total": {k: self.total(k) for k in keys}}
 
     def format(self):
-        """A text table [J]."""
+        """A text table [J].
+
+        Returns
+        -------
+        str
+            The lines ``shockfmu cosim`` prints (columns explained in the README).
+        """
         def f(x):
             return "       n/a" if x is None else f"{x:10.4g}"
 

@@ -106,7 +106,13 @@ class SourceTree:
 
 
 def repo_root():
-    """Root of the source checkout this package runs from, or ``None`` when installed."""
+    """Root of the source checkout this package runs from, or ``None`` when installed.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The checkout (holding ``pyproject.toml`` and ``src/shockfmu``).
+    """
     pkg = Path(shockfmu.__file__).resolve().parent
     root = pkg.parent.parent
     if pkg.parent.name == "src" and (root / "pyproject.toml").is_file():
@@ -116,6 +122,11 @@ def repo_root():
 
 def source_tree(source_root=None):
     """The :class:`SourceTree` of ``source_root`` (default: the running package).
+
+    Returns
+    -------
+    SourceTree
+        Where ``shockfmu`` and ``quarter_car`` are.
 
     Parameters
     ----------
@@ -337,7 +348,19 @@ def plan_bundle(unit, source_root=None):
 
 
 def rewrite_imports(text, package):
-    """Rewrite ``shockfmu``/``quarter_car`` imports of a bundled module to ``package``.
+    r"""Rewrite ``shockfmu``/``quarter_car`` imports of a bundled module to ``package``.
+
+    Parameters
+    ----------
+    text : str
+        Source of a module.
+    package : str
+        Name of the private package the FMU bundles the sources under.
+
+    Returns
+    -------
+    str
+        The source with its imports rewritten.
 
     Raises
     ------
@@ -347,10 +370,10 @@ def rewrite_imports(text, package):
 
     Examples
     --------
-    >>> rewrite_imports("from shockfmu.physics.unit import Var\\n", "shockfmu_rt_0")
-    'from shockfmu_rt_0.physics.unit import Var\\n'
-    >>> rewrite_imports("from quarter_car.road import Road\\n", "shockfmu_rt_0")
-    'from shockfmu_rt_0.quarter_car.road import Road\\n'
+    >>> rewrite_imports("from shockfmu.physics.unit import Var\n", "shockfmu_rt_0")
+    'from shockfmu_rt_0.physics.unit import Var\n'
+    >>> rewrite_imports("from quarter_car.road import Road\n", "shockfmu_rt_0")
+    'from shockfmu_rt_0.quarter_car.road import Road\n'
     """
     def repl(m):
         target = package if m.group(2) == "shockfmu" else f"{package}.quarter_car"
@@ -456,12 +479,17 @@ def compile_front(build_dir=None):
 
 # ------------------------------------------------------------------- building
 def default_fmu_dir():
-    """Where ``shockfmu build`` puts FMUs.
+    r"""Where ``shockfmu build`` puts FMUs.
 
     ``$SHOCKFMU_FMU_DIR`` if set; else ``fmus/`` at the root of the source
     checkout the package runs from (or of the current directory when it is a
     checkout); else a user cache directory (``$XDG_CACHE_HOME/shockfmu/fmus``,
-    ``~/.cache/shockfmu/fmus``, ``%LOCALAPPDATA%\\shockfmu\\fmus``).
+    ``~/.cache/shockfmu/fmus``, ``%LOCALAPPDATA%\shockfmu\fmus``).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder (not created here).
     """
     env = os.environ.get("SHOCKFMU_FMU_DIR")
     if env:
@@ -480,7 +508,18 @@ def default_fmu_dir():
 
 
 def read_stamp(fmu_path):
-    """The build stamp stored in an FMU, or ``None`` (missing file, not ours, corrupt)."""
+    """The build stamp stored in an FMU, or ``None`` (missing file, not ours, corrupt).
+
+    Parameters
+    ----------
+    fmu_path : str or path-like
+        The FMU file.
+
+    Returns
+    -------
+    dict or None
+        The stamp (``stamp``: hash of the sources, and what it was built with).
+    """
     try:
         with zipfile.ZipFile(fmu_path) as zf:
             return json.loads(zf.read(STAMP_ARCNAME).decode("utf-8"))
@@ -733,7 +772,22 @@ def _names(names):
 
 
 def is_up_to_date(name, dest_dir=None, *, source_root=None):
-    """Whether ``dest_dir/<name>.fmu`` carries the stamp of the current sources."""
+    """Whether ``dest_dir/<name>.fmu`` carries the stamp of the current sources.
+
+    Parameters
+    ----------
+    name : str
+        FMU name of the registry.
+    dest_dir : str or path-like, optional
+        Folder of the FMUs; default :func:`default_fmu_dir`.
+    source_root : str or path-like, optional
+        The sources to compare with (see :func:`source_tree`).
+
+    Returns
+    -------
+    bool
+        True when the FMU exists and was built from these sources.
+    """
     dest_dir = Path(dest_dir) if dest_dir is not None else default_fmu_dir()
     plan = plan_bundle(registry.UNITS[name], source_root)
     stamp = read_stamp(dest_dir / f"{name}.fmu")
@@ -784,8 +838,10 @@ def ensure_built(names=None, dest_dir=None, *, source_root=None):
     ----------
     names : str or iterable of str, optional
         FMU names; default all of the registry.
-    dest_dir, source_root
-        As for :func:`build_all`.
+    dest_dir : str or path-like, optional
+        Folder of the FMUs, as for :func:`build_all`.
+    source_root : str or path-like, optional
+        The sources, as for :func:`build_all`.
 
     Returns
     -------
@@ -801,7 +857,19 @@ def copy_sources(dest, source_root=None):
     """Copy the bundleable sources (``shockfmu`` and ``quarter_car``) to ``dest``.
 
     A starting point for :func:`build_unit`'s ``source_root`` (e.g. to build a
-    variant of the physics side by side). Returns ``dest`` as a Path.
+    variant of the physics side by side).
+
+    Parameters
+    ----------
+    dest : str or path-like
+        Folder to copy into (must not hold ``shockfmu/`` yet).
+    source_root : str or path-like, optional
+        Where to copy from (see :func:`source_tree`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``dest``.
     """
     tree = source_tree(source_root)
     dest = Path(dest)

@@ -41,6 +41,16 @@ UNITS = {
 def model_identifier(name):
     """Model identifier of the FMU called ``name``: ``"rack_pinion"`` -> ``"ShockfmuRackPinion"``.
 
+    Parameters
+    ----------
+    name : str
+        FMU name (``snake_case``).
+
+    Returns
+    -------
+    str
+        The identifier (CamelCase after ``Shockfmu``).
+
     Examples
     --------
     >>> model_identifier("ball_screw_mmr")

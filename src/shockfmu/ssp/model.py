@@ -61,7 +61,18 @@ class System:
     description: str = ""
 
     def component(self, name):
-        """The component called ``name`` (KeyError if absent)."""
+        """The component called ``name`` (KeyError if absent).
+
+        Parameters
+        ----------
+        name : str
+            Component name.
+
+        Returns
+        -------
+        Component
+            The component.
+        """
         for c in self.components:
             if c.name == name:
                 return c

@@ -21,7 +21,18 @@ __all__ = ["default_archive", "pack_system", "pack_systems"]
 
 
 def default_archive(ssd_path):
-    """``SYSTEM.ssp`` beside ``SYSTEM.ssd``."""
+    """``SYSTEM.ssp`` beside ``SYSTEM.ssd``.
+
+    Parameters
+    ----------
+    ssd_path : str or path-like
+        The system file.
+
+    Returns
+    -------
+    pathlib.Path
+        The archive's path.
+    """
     return Path(ssd_path).with_suffix(".ssp")
 
 
@@ -69,6 +80,13 @@ def pack_system(ssd_path, out_path=None):
 
 def pack_systems(ssd_paths, dest_dir):
     """Pack each SSD of `ssd_paths` into ``dest_dir/<stem>.ssp``.
+
+    Parameters
+    ----------
+    ssd_paths : iterable of str or path-like
+        The system files.
+    dest_dir : str or path-like
+        Folder of the archives.
 
     Returns
     -------

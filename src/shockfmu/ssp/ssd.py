@@ -76,7 +76,18 @@ class FMUInfo:
                     float(b.offset if b.offset is not None else 0.0))
 
     def unit_of(self, name):
-        """Unit symbol of variable ``name`` (``None`` if it has none)."""
+        """Unit symbol of variable ``name`` (``None`` if it has none).
+
+        Parameters
+        ----------
+        name : str
+            Variable name.
+
+        Returns
+        -------
+        str or None
+            The unit symbol (the variable's own, else its declared type's).
+        """
         v = self.variables.get(name)
         if v is None:
             return None
@@ -88,6 +99,16 @@ class FMUInfo:
 
 def fmu_info(path):
     """The :class:`FMUInfo` of the FMU at ``path`` (cached by path, size and time).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The FMU file.
+
+    Returns
+    -------
+    FMUInfo
+        Variables, causalities, units and capabilities of the FMU.
 
     Raises
     ------
@@ -598,6 +619,13 @@ class _Reader:
 def check_ssd(path, *, confine=None):
     """Read an SSD and collect its problems without raising.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The SSD file.
+    confine : str or path-like, optional
+        A folder that every FMU source must lie in (for an unpacked archive).
+
     Returns
     -------
     system : System or None
@@ -637,6 +665,11 @@ def read_ssd(path):
 
 def read_ssp(path, extract_dir, ssd_name="SystemStructure.ssd"):
     """Unpack an ``.ssp`` archive into ``extract_dir`` and read its SSD.
+
+    Returns
+    -------
+    System
+        The system, its sources resolved into ``extract_dir``.
 
     Parameters
     ----------

@@ -45,6 +45,13 @@ class Param:
 def parse_value(type_, text):
     """Parse the ``value`` attribute of an ``ssv:<type_>`` element.
 
+    Parameters
+    ----------
+    type_ : str
+        ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    text : str
+        The attribute's text.
+
     Returns
     -------
     object
@@ -77,7 +84,22 @@ def parse_value(type_, text):
 
 
 def parse_units(node, file, problems):
-    """``ssc:Unit`` children of a ``Units`` element -> ``{name: UnitDef}``."""
+    """``ssc:Unit`` children of a ``Units`` element -> ``{name: UnitDef}``.
+
+    Parameters
+    ----------
+    node : Element or None
+        The ``Units`` element (``None``: no units).
+    file : str
+        The file, for the problems.
+    problems : list of Problem
+        Where a bad unit definition is appended.
+
+    Returns
+    -------
+    dict of str to UnitDef
+        The units by name.
+    """
     out = {}
     if node is None:
         return out
@@ -238,7 +260,22 @@ def read_ssv(path, *, units=False):
 
 
 def value_element(prefix, value, unit=None):
-    """``<prefix:Real value=... unit=.../>`` (or Integer/Boolean/String) for a Python value."""
+    """``<prefix:Real value=... unit=.../>`` (or Integer/Boolean/String) for a Python value.
+
+    Parameters
+    ----------
+    prefix : str
+        Namespace prefix (``ssv`` or ``ssd``).
+    value : float, int, bool or str
+        The value, in ``unit`` [unit].
+    unit : str, optional
+        Its unit symbol (only for Real).
+
+    Returns
+    -------
+    Element
+        The element.
+    """
     if isinstance(value, bool):
         tag, text = "Boolean", "true" if value else "false"
     elif isinstance(value, int):
@@ -259,6 +296,20 @@ def units_element(qname, names, defined=None):
     """``<qname>`` with an ``ssc:Unit`` for each of ``names`` (sorted), or ``None`` if empty.
 
     Definitions come from ``defined`` (name -> UnitDef), else :data:`KNOWN`.
+
+    Parameters
+    ----------
+    qname : str
+        Qualified name of the element (``ssv:Units``, ``ssd:Units``).
+    names : iterable of str
+        Unit symbols used.
+    defined : dict of str to UnitDef, optional
+        Definitions to use first.
+
+    Returns
+    -------
+    Element or None
+        The element.
 
     Raises
     ------
@@ -288,7 +339,24 @@ def units_element(qname, names, defined=None):
 
 
 def parameter_set_element(name, values, *, declare_ns=True, defined_units=None):
-    """An ``ssv:ParameterSet`` element for ``values`` (name -> value or (value, unit))."""
+    """An ``ssv:ParameterSet`` element for ``values`` (name -> value or (value, unit)).
+
+    Parameters
+    ----------
+    name : str
+        Name of the parameter set.
+    values : mapping
+        Parameter name -> value, or ``(value, unit)`` for a Real with a unit [that unit].
+    declare_ns : bool
+        Whether the element declares the ``ssv``/``ssc`` namespaces (a file of its own).
+    defined_units : dict of str to UnitDef, optional
+        Unit definitions to use first.
+
+    Returns
+    -------
+    Element
+        The element, with its ``ssv:Units``.
+    """
     attrs = {"xmlns:ssv": NS_SSV, "xmlns:ssc": NS_SSC} if declare_ns else {}
     attrs.update({"version": "1.0", "name": name})
     ps = E("ssv:ParameterSet", attrs)

@@ -35,7 +35,13 @@ __all__ = ["Problem", "validate", "schema_dir"]
 
 
 def schema_dir():
-    """Folder of the SSP 1.0 XSD files shipped with fmpy, or ``None``."""
+    """Folder of the SSP 1.0 XSD files shipped with fmpy, or ``None``.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The folder, ``None`` when fmpy or its schemas are missing.
+    """
     try:
         import fmpy
     except ImportError:

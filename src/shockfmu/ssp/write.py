@@ -93,7 +93,27 @@ def _bindings(comp, types):
 
 
 def system_element(system, ssd_dir, units=True):
-    """The ``ssd:SystemStructureDescription`` element of ``system`` (see :func:`write_ssd`)."""
+    """The ``ssd:SystemStructureDescription`` element of ``system`` (see :func:`write_ssd`).
+
+    Parameters
+    ----------
+    system : System
+        The system.
+    ssd_dir : str or path-like
+        Folder the SSD will be written to (sources are made relative to it).
+    units : bool
+        Whether to write the units of connectors and parameters.
+
+    Returns
+    -------
+    Element
+        The root element.
+
+    Raises
+    ------
+    SSPError
+        Listing every problem (no fixed step size, a source that cannot be written, ...).
+    """
     problems = []
     if system.step_size is None or not system.step_size > 0:
         problems.append(f"system {system.name!r}: step_size = {system.step_size!r}; libcosim "

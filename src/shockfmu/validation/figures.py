@@ -25,6 +25,18 @@ def ch2_loop(F_c, path):
     The thesis quotes the measured loop by its area (67.14 J, i.e. C_eq = 5448
     N s/m) and its slope (K_eq = -619.6 N/m): the points are the ellipse
     ``F = K_eq x + C_eq v`` with those two numbers.
+
+    Parameters
+    ----------
+    F_c : float
+        Calibrated guide friction [N].
+    path : str or path-like
+        The PNG file (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     res = R._bench("rack_pinion", 0.25, 0.05, 1.0, 3, 1e-3, (("F_c", F_c),))
     res0 = R._bench("rack_pinion", 0.25, 0.05, 1.0, 3, 1e-3,
@@ -49,7 +61,20 @@ def ch2_loop(F_c, path):
 
 
 def ch4_efficiency(k_h, path):
-    """Ch. 4 mechanical efficiency against frequency (Fig. 4.17) and load (Fig. 4.16)."""
+    """Ch. 4 mechanical efficiency against frequency (Fig. 4.17) and load (Fig. 4.16).
+
+    Parameters
+    ----------
+    k_h : float
+        Calibrated gearhead ratio [-].
+    path : str or path-like
+        The PNG file (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     freqs = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
     eta = [100 * R.mmr_runs(k_h, 93.4, f=f)["eta_mechanical"] for f in freqs]
     loads = (23.4, 43.4, 63.4, 93.4)
@@ -77,7 +102,18 @@ def ch4_efficiency(k_h, path):
 
 
 def ch5_dead_zone(path):
-    """Ch. 5.2.2 dead-zone map over lead angle and screw friction (mu_b = 0.005)."""
+    """Ch. 5.2.2 dead-zone map over lead angle and screw friction (mu_b = 0.005).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG file (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     theta = np.linspace(0.5, 20.0, 200)
     mu_b = 0.005
     fig = Figure(figsize=(6.4, 4.2))
@@ -100,7 +136,20 @@ def ch5_dead_zone(path):
 
 
 def ch3_efficiency_damping(k_h, path):
-    """Ch. 3 retrofit: efficiency against frequency (Fig. 3.8) and damping against load (Fig. 3.10)."""
+    """Ch. 3 retrofit: efficiency against frequency (Fig. 3.8) and damping against load (Fig. 3.10).
+
+    Parameters
+    ----------
+    k_h : float
+        Calibrated gearhead ratio [-].
+    path : str or path-like
+        The PNG file (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     rp = dict(R.PRESETS["retrofit_ch3"], k_h=k_h)
     freqs = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
     eta = [100 * R.bench("rack_pinion", f, 0.01, 100.0, **rp)["eta_mechanical"] for f in freqs]
@@ -135,6 +184,18 @@ def ch4_voltage(k_h, path):
 
     The thesis quotes peak powers, 104.3 W on 23.4 ohm and 62.9 W on 93.4 ohm
     (Fig. 4.15): the points are the peak voltages ``sqrt(P R)`` they imply.
+
+    Parameters
+    ----------
+    k_h : float
+        Calibrated gearhead ratio [-].
+    path : str or path-like
+        The PNG file (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.add_subplot()

@@ -52,7 +52,20 @@ U_N, N_RPM, I_N, R_I = 48.0, 2700.0, 1.38, 6.6
 
 
 def sig(x, n=5):
-    """``x`` rounded to ``n`` significant figures (``None`` and non-finite kept)."""
+    """``x`` rounded to ``n`` significant figures (``None`` and non-finite kept).
+
+    Parameters
+    ----------
+    x : float or None
+        The value [any unit].
+    n : int
+        Significant figures.
+
+    Returns
+    -------
+    float or None
+        The rounded value [unit of x].
+    """
     if x is None or not math.isfinite(x) or x == 0.0:
         return x
     return float(f"{x:.{n}g}")
@@ -63,6 +76,41 @@ class Rows(list):
 
     def add(self, source, quantity, unit, thesis, shockfmu, kind, tolerance=None,
             parameter=None, analysis="", note=""):
+        """Append one row and return it.
+
+        Parameters
+        ----------
+        source : str
+            Where the thesis gives the number (``"ch. 2.3.3"``, ``"Table 1.1"``).
+        quantity : str
+            What the number is.
+        unit : str
+            Its unit symbol.
+        thesis : float or None
+            The thesis's value [unit].
+        shockfmu : float or None
+            shockfmu's value [unit]; ``None`` when it cannot be produced (``analysis`` says why).
+        kind : str
+            ``prediction``, ``calibration``, ``arithmetic`` or ``identity``.
+        tolerance : float, optional
+            Relative tolerance [-]; default by kind (10 % or 1 %).
+        parameter : str, optional
+            The parameter a calibration row was fitted with.
+        analysis : str
+            The cause of a miss and how far the physics moves it.
+        note : str
+            Any other remark.
+
+        Returns
+        -------
+        dict
+            The row (``within`` tells whether it is within its tolerance).
+
+        Raises
+        ------
+        ValueError
+            For an unknown kind.
+        """
         if kind not in ("prediction", "calibration", "arithmetic", "identity"):
             raise ValueError(f"kind = {kind!r}")
         if tolerance is None:
@@ -85,6 +133,13 @@ def _dev(a, b):
 
 # --- ch. 1 ------------------------------------------------------------------
 def chapter_1(rows):
+    """The rows of ch. 1: the fleet-harvesting arithmetic of ch. 1.1.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    """
     n_veh, P, h = 255.9e6, 400.0, 1.0
     gw = n_veh * h * P / 24.0 / 1e9
     kwh = n_veh * h * P * 365.0 / 1e3
@@ -125,6 +180,22 @@ def closed_form_power(gd0, V, k_t, n0=N0):
 
     For a linear quarter car without tire damping, ``pi^2 n0^2 Gd(n0) V k_t``
     whatever the masses, spring and damping.
+
+    Parameters
+    ----------
+    gd0 : float
+        Road roughness ``Gd(n0)`` [m^3].
+    V : float
+        Vehicle speed [m/s].
+    k_t : float
+        Tire stiffness [N/m].
+    n0 : float
+        Reference spatial frequency [cycle/m].
+
+    Returns
+    -------
+    float
+        Mean power [W].
     """
     return math.pi ** 2 * n0 ** 2 * gd0 * V * k_t
 
@@ -135,6 +206,27 @@ def simulate_quarter_car(V, road_class=2, c=C_TABLE, car="suv_suburban_rear", du
 
     The road's height and rate are multiplied by ``scale`` (roughness
     ``Gd = scale^2 Gd(class)``), which a linear model allows exactly.
+
+    Parameters
+    ----------
+    V : float
+        Vehicle speed [m/s].
+    road_class : int
+        ISO 8608 class, 0 (A) ... 7 (H).
+    c : float
+        Damping of the linear damper [N s/m].
+    car : str
+        Quarter-car preset.
+    duration : float
+        Time averaged over, after ``settle`` [s].
+    step : float
+        Step [s].
+    seed : int
+        Seed of the road's phases.
+    scale : float
+        Factor on the road's height and rate [-].
+    settle : float
+        Time left out at the start [s].
 
     Returns
     -------
@@ -162,6 +254,15 @@ def simulate_quarter_car(V, road_class=2, c=C_TABLE, car="suv_suburban_rear", du
 
 def table_1_1(car="suv_suburban_rear", duration=60.0, step=1e-3):
     """Table 1.1: one roughness per road fitted on :data:`ROAD_FIT`, the other rows predicted.
+
+    Parameters
+    ----------
+    car : str
+        Quarter-car preset.
+    duration : float
+        Road time per row [s].
+    step : float
+        Step [s].
 
     Returns
     -------
@@ -191,6 +292,20 @@ def table_1_1(car="suv_suburban_rear", duration=60.0, step=1e-3):
 
 
 def table_rows(rows, duration):
+    """The rows of Table 1.1: the thesis's arithmetic, the fitted roads and the predicted rows.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    duration : float
+        Road time per run [s].
+
+    Returns
+    -------
+    dict
+        What :func:`table_1_1` returned (for the report).
+    """
     t = table_1_1(duration=duration)
     rows.add("Table 1.1", "damping behind the power column, 162.0 W / (4 x 0.090^2)", "N s/m",
              C_TABLE, 162.0 / (4 * 0.090 ** 2), "identity")
@@ -237,12 +352,54 @@ def _bench(variant, f, X, R, cycles, step, params):
 
 
 def bench(variant, f, X, R, cycles=3, step=1e-3, **params):
-    """Figures of a sine bench test of ``variant`` on the physics core (cached)."""
+    """Figures of a sine bench test of ``variant`` on the physics core (cached).
+
+    Parameters
+    ----------
+    variant : str
+        Absorber variant.
+    f : float
+        Frequency [Hz].
+    X : float
+        Displacement amplitude [m].
+    R : float
+        Load resistance [ohm].
+    cycles : int
+        Cycles run (the first one is left out of the figures).
+    step : float
+        Step [s].
+    **params : float
+        Core parameters [SI, as declared].
+
+    Returns
+    -------
+    dict of str to float
+        The figures of :func:`shockfmu.bench.run_bench` (``C_eq`` [N s/m], ``P_in`` [W], ...).
+    """
     return _bench(variant, f, X, R, cycles, step, tuple(sorted(params.items()))).figures
 
 
 def secant(fun, x0, x1, target, rtol=1e-4, maxiter=12):
-    """``x`` with ``fun(x) = target`` by the secant method."""
+    """``x`` with ``fun(x) = target`` by the secant method.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x)`` -> float.
+    x0, x1 : float
+        Two starting points [unit of x].
+    target : float
+        The wanted value of ``fun`` [unit of fun].
+    rtol : float
+        Relative tolerance on ``fun(x) - target`` [-].
+    maxiter : int
+        Most iterations.
+
+    Returns
+    -------
+    float
+        ``x`` [unit of x] (the last iterate when ``maxiter`` is reached).
+    """
     f0, f1 = fun(x0) - target, fun(x1) - target
     for _ in range(maxiter):
         if abs(f1) <= rtol * abs(target) or f1 == f0:
@@ -257,12 +414,33 @@ CH2 = dict(f=0.25, X=0.05, R=1.0)
 
 
 def ch2_calibration():
-    """Guide Coulomb friction ``F_c`` [N] that makes the ch. 2 test's C_eq 5448 N s/m."""
+    """Guide Coulomb friction ``F_c`` [N] that makes the ch. 2 test's C_eq 5448 N s/m.
+
+    Returns
+    -------
+    float
+        ``F_c`` [N].
+    """
     return secant(lambda F_c: bench("rack_pinion", CH2["f"], CH2["X"], CH2["R"], F_c=F_c)["C_eq"],
                   60.0, 55.0, 5448.0)
 
 
 def chapter_2(rows, cal):
+    """The rows of ch. 2: the Table 2.1 absorber on the MTS bench (ch. 2.3.3).
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    cal : dict of str to float
+        The calibrations of :func:`compute` (``rack_pinion``: ``F_c`` [N]; ``mmr``,
+        ``retrofit``: ``k_h`` [-]; ``campus``: road scale [-]).
+
+    Returns
+    -------
+    dict of str to float
+        The figures of the calibrated ch. 2 bench test (``C_eq`` [N s/m], ``K_eq`` [N/m], ...).
+    """
     F_c = cal["rack_pinion"]
     f = bench("rack_pinion", 0.25, 0.05, 1.0, F_c=F_c)
     par = f"F_c = {F_c:.2f} N (guide Coulomb friction)"
@@ -363,6 +541,21 @@ def road_run(variant, params, R, mph, scale, duration):
     (roughness ``scale^2 Gd_C``); explicit coupling at 1 ms, the absorber's
     force evaluated with the car's state at the start of each step.
 
+    Parameters
+    ----------
+    variant : str
+        Absorber variant.
+    params : dict of str to float
+        Its core parameters [SI, as declared].
+    R : float
+        Load resistance [ohm].
+    mph : float
+        Vehicle speed [mph].
+    scale : float
+        Factor on the road's height and rate [-].
+    duration : float
+        Road time [s].
+
     Returns
     -------
     dict
@@ -372,7 +565,20 @@ def road_run(variant, params, R, mph, scale, duration):
 
 
 def campus_calibration(rp, duration):
-    """Road scale of the campus road: the ch. 3 retrofit's mean power 4.8 W at 30 mph, 30 ohm."""
+    """Road scale of the campus road: the ch. 3 retrofit's mean power 4.8 W at 30 mph, 30 ohm.
+
+    Parameters
+    ----------
+    rp : dict of str to float
+        Parameters of the retrofit [SI, as declared].
+    duration : float
+        Road time per run [s].
+
+    Returns
+    -------
+    float
+        The road scale [-].
+    """
     P1 = road_run("rack_pinion", rp, 30.0, CAMPUS_FIT, 1.0, duration)["P_mean"]
     s0 = math.sqrt(4.8 / P1)
     return secant(lambda sc: road_run("rack_pinion", rp, 30.0, CAMPUS_FIT, sc, duration)["P_mean"],
@@ -381,18 +587,48 @@ def campus_calibration(rp, duration):
 
 # --- ch. 3 --------------------------------------------------------------------
 def retrofit(cal):
-    """Parameters of the ch. 3 retrofit: the preset with the calibrated gearhead ratio."""
+    """Parameters of the ch. 3 retrofit: the preset with the calibrated gearhead ratio.
+
+    Parameters
+    ----------
+    cal : dict of str to float
+        The calibrations of :func:`compute` (``rack_pinion``: ``F_c`` [N]; ``mmr``,
+        ``retrofit``: ``k_h`` [-]; ``campus``: road scale [-]).
+
+    Returns
+    -------
+    dict of str to float
+        The parameters [SI, as declared].
+    """
     return dict(PRESETS["retrofit_ch3"], k_h=cal["retrofit"])
 
 
 def ch3_calibration():
-    """Gearhead ratio of the retrofit that makes its 2 Hz efficiency 60 % (Fig. 3.8, 100 ohm)."""
+    """Gearhead ratio of the retrofit that makes its 2 Hz efficiency 60 % (Fig. 3.8, 100 ohm).
+
+    Returns
+    -------
+    float
+        ``k_h`` [-].
+    """
     rp = PRESETS["retrofit_ch3"]
     return secant(lambda k: bench("rack_pinion", 2.0, 0.01, 100.0,
                                   **dict(rp, k_h=k))["eta_mechanical"], 15.0, 16.0, 0.60)
 
 
 def chapter_3(rows, cal, duration):
+    """The rows of ch. 3: the 150 W motor, the retrofit on the bench and on the road.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    cal : dict of str to float
+        The calibrations of :func:`compute` (``rack_pinion``: ``F_c`` [N]; ``mmr``,
+        ``retrofit``: ``k_h`` [-]; ``campus``: road scale [-]).
+    duration : float
+        Road time per run [s].
+    """
     rows.add("ch. 3.2.1 eq. 3", "150 W motor as a generator, P_m - 2 I_n^2 r_i", "W", 41.1,
              generator.generator_rated_power(U_N, I_N, R_I), "arithmetic")
     i_match = (U_N - I_N * R_I) / (2 * R_I)
@@ -490,11 +726,35 @@ READINGS = {"A": (23.4, 93.4), "B": (30.0, 100.0)}
 
 
 def mmr_runs(k_h, R, f=3.0, **extra):
+    """Bench figures of the ch. 4 MMR (``+-5 mm``, 4 cycles at 0.1 ms, efficiency ``ETA_MMR``).
+
+    Parameters
+    ----------
+    k_h : float
+        Gearhead ratio [-].
+    R : float
+        Load resistance [ohm].
+    f : float
+        Frequency [Hz].
+    **extra : float
+        More core parameters [SI, as declared].
+
+    Returns
+    -------
+    dict of str to float
+        The figures of :func:`bench` [SI].
+    """
     return bench("mmr", f, 0.005, R, 4, 1e-4, k_h=k_h, eta=ETA_MMR, **extra)
 
 
 def ch4_calibration():
-    """Gearhead ratio ``k_h`` that makes the 3 Hz peak power on 23.4 ohm 104.3 W."""
+    """Gearhead ratio ``k_h`` that makes the 3 Hz peak power on 23.4 ohm 104.3 W.
+
+    Returns
+    -------
+    float
+        ``k_h`` [-].
+    """
     return secant(lambda k: mmr_runs(k, 23.4)["P_peak"], 26.0, 25.0, 104.3)
 
 
@@ -508,7 +768,19 @@ MMR_EFFECTS = (
 
 
 def mmr_effects(k_h):
-    """Mean and peak power on both loads of reading A with each effect of :data:`MMR_EFFECTS`."""
+    """Mean and peak power on both loads of reading A with each effect of :data:`MMR_EFFECTS`.
+
+    Parameters
+    ----------
+    k_h : float
+        Calibrated gearhead ratio [-].
+
+    Returns
+    -------
+    dict
+        Effect name (``none`` for the baseline) -> load [ohm] -> figures of :func:`bench`,
+        and under ``R_source`` the runs with a 23 ohm source resistance.
+    """
     out = {}
     base = {R: mmr_runs(k_h, R) for R in READINGS["A"]}
     out["none"] = base
@@ -526,6 +798,21 @@ def _effects_text(eff, R, key):
 
 
 def chapter_4(rows, cal):
+    """The rows of ch. 4: the MMR prototype on the bench.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    cal : dict of str to float
+        The calibrations of :func:`compute` (``rack_pinion``: ``F_c`` [N]; ``mmr``,
+        ``retrofit``: ``k_h`` [-]; ``campus``: road scale [-]).
+
+    Returns
+    -------
+    tuple of dict
+        The bench figures per reading and load, and :func:`mmr_effects`.
+    """
     k_h = cal["mmr"]
     par = f"k_h = {k_h:.3f} (planetary gearhead ratio; r = 8 mm, k_b = 1.5 assumed)"
     w = 2 * math.pi * 3.0
@@ -606,7 +893,18 @@ def chapter_4(rows, cal):
 
 
 def chapter_4_road(rows, cal, duration):
-    """Ch. 4 road test: the calibrated MMR in the SUV corner on the campus road of ch. 3."""
+    """Ch. 4 road test: the calibrated MMR in the SUV corner on the campus road of ch. 3.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    cal : dict of str to float
+        The calibrations of :func:`compute` (``rack_pinion``: ``F_c`` [N]; ``mmr``,
+        ``retrofit``: ``k_h`` [-]; ``campus``: road scale [-]).
+    duration : float
+        Road time per run [s].
+    """
     from shockfmu.physics.registry import VEHICLE_PARAMETERS
 
     sc = cal["campus"]
@@ -631,6 +929,13 @@ def chapter_4_road(rows, cal, duration):
 
 # --- ch. 5 --------------------------------------------------------------------
 def chapter_5(rows):
+    """The rows of ch. 5: the ball-screw design calculation (ch. 5.2.1) and its dead zone.
+
+    Parameters
+    ----------
+    rows : Rows
+        The report's rows; this chapter's are appended.
+    """
     d_r, d_p = ballscrew.thread_diameters(1.0, 0.2)
     rows.add("ch. 5.2.1", "minor diameter d - 1.299038 p", "in", 0.74, d_r, "arithmetic")
     rows.add("ch. 5.2.1", "pitch diameter d - 0.649519 p", "in", 0.87, d_p, "arithmetic")
@@ -655,7 +960,18 @@ def chapter_5(rows):
 
 
 def compute(duration=30.0):
-    """Every row, the calibrations and the data the figures need."""
+    """Every row, the calibrations and the data the figures need.
+
+    Parameters
+    ----------
+    duration : float
+        Road time per run [s].
+
+    Returns
+    -------
+    dict
+        ``rows``, ``calibrations``, ``table_1_1`` and ``mmr`` (the data the figures need).
+    """
     rows = Rows()
     cal = {"rack_pinion": ch2_calibration(), "mmr": ch4_calibration(),
            "retrofit": ch3_calibration()}

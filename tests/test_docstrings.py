@@ -357,8 +357,8 @@ MODULES = modules()
 def test_public_functions_have_numpydoc_with_units(path):
     bad = offenders(path)
     if bad:
-        print("\n".join(bad))
-    assert not bad, f"{len(bad)} function(s) miss numpydoc pieces:\n" + "\n".join(bad)
+        pytest.fail(f"{len(bad)} public function(s) miss numpydoc pieces (rule: the docstring "
+                    "of tests/test_docstrings.py):\n" + "\n".join(bad), pytrace=False)
 
 
 # --- the checker itself can fail ------------------------------------------------------

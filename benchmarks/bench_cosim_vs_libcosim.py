@@ -148,7 +148,8 @@ def main(argv=None):
 
 def write_ring(folder, n, step=1e-3):
     """Write the ring of ``n`` pass-through units as ``folder/ring.ssd``; returns its path."""
-    from shockfmu.cosim.testing import build_test_fmus
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "cosim"))
+    from unit_fmus import build_test_fmus
     from shockfmu.ssp.model import Component, Connection, Connector, System
     from shockfmu.ssp.write import write_ssd
 

@@ -25,7 +25,8 @@ import statistics
 import time
 
 from shockfmu.cosim import Master
-from shockfmu.cosim.defaults import default_system, vehicle_fmu
+from shockfmu.scenarios.builtin import default_system, vehicle_fmu
+from shockfmu.scenarios.vehicles import static_tire_load
 from shockfmu.cosim.results import summarize
 
 
@@ -38,7 +39,7 @@ def timed_run(duration, step, vehicle="auto"):
 
 
 def figures(result):
-    s = summarize(result, settle=1.0)
+    s = summarize(result, settle=1.0, static_load=static_tire_load)
     m = s.absorbers["absorber"]
     return {"P_avg [W]": s.P_avg_total, "a_w [m/s2]": next(iter(s.a_w.values())),
             "x_rms [mm]": 1e3 * m["x_rms"], "v_rms [m/s]": m["v_rms"]}

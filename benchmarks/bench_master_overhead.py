@@ -25,7 +25,9 @@ import zipfile
 from pathlib import Path
 
 from shockfmu.cosim import Master
-from shockfmu.cosim.testing import build_test_fmus
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "cosim"))
+from unit_fmus import build_test_fmus  # noqa: E402  (test FMU sources live with the tests)
 from shockfmu.ssp.model import Component, Connection, System
 
 

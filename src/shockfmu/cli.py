@@ -52,14 +52,16 @@ def _cmd_build(args):
 
 
 def _pack_shipped_systems(fmu_dir, force):
-    """Pack the checkout's ``ssp/*.ssd`` into ``<fmu_dir>/systems/*.ssp`` (stale ones only)."""
+    """Pack the shipped ``*.ssd`` into ``<fmu_dir>/systems/*.ssp`` (stale ones only).
+
+    The files are the checkout's ``ssp/``, or for an installed package the
+    copies of its package data (:func:`shockfmu.scenarios.systems.shipped_dir`).
+    """
+    from shockfmu.scenarios.systems import shipped_dir
     from shockfmu.ssp.pack import pack_system
-    from shockfmu.ssp.scenarios import default_dest
     from shockfmu.ssp.ssd import read_ssd
 
-    ssp_dir = default_dest()
-    if not ssp_dir.is_dir():
-        return  # an installed package ships no system files
+    ssp_dir = shipped_dir()
     dest = Path(fmu_dir) / "systems"
     for ssd in sorted(ssp_dir.glob("*.ssd")):
         out = dest / f"{ssd.stem}.ssp"
@@ -74,13 +76,13 @@ def _pack_shipped_systems(fmu_dir, force):
 
 
 def _cmd_pack(args):
-    from shockfmu.cosim.cli import _prebuild
+    from shockfmu.scenarios.systems import prebuild_fmus
     from shockfmu.ssp.pack import pack_system
 
     system = args.system
     if Path(system).suffix.lower() != ".ssd":
         raise ShockFMUError(f"shockfmu pack {system}: expected a system description (.ssd)")
-    _prebuild(system)  # the project's FMUs it names in fmus/: built if stale
+    prebuild_fmus(system)  # the project's FMUs it names in fmus/: built if stale
     out = pack_system(system, args.output)
     print(f"packed: {system} -> {out}")
     return 0
@@ -125,7 +127,7 @@ def _cmd_cosim(args):
         for sig in (signal.SIGINT, signal.SIGTERM):
             old[sig] = signal.signal(sig, lambda signum, frame: early.append(signum))
     try:
-        from shockfmu.cosim import cli as cosim_cli
+        from shockfmu.scenarios import cosim_cli
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
@@ -199,8 +201,9 @@ def build_parser():
                        add_help=False)
     d.set_defaults(func=_cmd_doctor, passthrough=True)
 
-    c = sub.add_parser("cosim", help="run a system (SSD/SSP); default: quarter car, MMR "
-                                     "absorber, ISO class C road at 30 mph, 60 s",
+    c = sub.add_parser("cosim", help="run a system (SSD/SSP file or shipped system name); "
+                                     "default: quarter car, MMR absorber, ISO class C road at "
+                                     "30 mph, 60 s",
                        add_help=False)
     c.set_defaults(func=_cmd_cosim, passthrough=True)
 

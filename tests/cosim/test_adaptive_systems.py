@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shockfmu.cosim import cli
+from shockfmu.scenarios import cosim_cli as cli
 from shockfmu.cosim.master import Master
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.ssd import read_ssd

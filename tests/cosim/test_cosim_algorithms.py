@@ -7,8 +7,9 @@ import zipfile
 import numpy as np
 import pytest
 
+from unit_fmus import build_test_fmus
+
 from shockfmu.cosim import Master
-from shockfmu.cosim.testing import build_test_fmus
 from shockfmu.errors import CouplingError
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.model import Component, Connection, System

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from shockfmu.cosim import cli
-from shockfmu.cosim.testing import build_test_fmus
+from unit_fmus import build_test_fmus
+
+from shockfmu.scenarios import cosim_cli as cli
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.model import Component, Connection, System
 
@@ -18,6 +19,17 @@ def test_default_system_runs_and_writes_results(tmp_path, capsys):
     header = (out / "results.csv").read_text().splitlines()[0]
     assert header.startswith("time [s],") and "absorber.P_load [W]" in header
     assert (out / "summary.txt").is_file() and (out / "cosim_signals.png").is_file()
+
+
+def test_the_summary_names_the_road_the_parameters_made(tmp_path, capsys):
+    # road_class 3 is ISO 8608 class D (quarter_car.road: 0 A ... 7 H); the name of the
+    # built-in system is made after --param, not before.
+    argv = ["--stop-time", "0.02", "--param", "road.road_class=3", "--param", "road.V=20",
+            "--out", str(tmp_path / "o"), "--no-plots", "--no-progress"]
+    assert cli.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "on an ISO 8608 class D road at 44.7 mph" in text  # 20 m/s = 44.74 mph
+    assert "class C" not in text
 
 
 @pytest.fixture

@@ -2,9 +2,10 @@
 
 import pytest
 
+from unit_fmus import build_test_fmus
+
 from shockfmu.cosim import Master
 from shockfmu.cosim.fmi import FMIStatusError
-from shockfmu.cosim.testing import build_test_fmus
 from shockfmu.errors import CouplingError, ParameterError
 from shockfmu.ssp.model import Component, Connection, System
 

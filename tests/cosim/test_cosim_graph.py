@@ -2,8 +2,9 @@
 
 import pytest
 
+from unit_fmus import build_test_fmus
+
 from shockfmu.cosim.graph import DependencyGraph, UnitInterface, read_interface
-from shockfmu.cosim.testing import build_test_fmus
 from shockfmu.errors import CouplingError
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.model import Component, Connection, System

@@ -2,10 +2,11 @@
 
 import pytest
 
+from unit_fmus import build_test_fmus
+
 from shockfmu.cosim import Master
 from shockfmu.cosim.graph import read_interface
 from shockfmu.cosim.ledger import PowerBond, find_bonds
-from shockfmu.cosim.testing import build_test_fmus
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.model import Component, Connection, System
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from shockfmu.cosim import cli
+from shockfmu.scenarios import cosim_cli as cli
 
 SSP = Path(__file__).resolve().parents[2] / "ssp"
 

@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 from scipy.signal import sosfreqz
 
+from unit_fmus import build_test_fmus
+
 from shockfmu.cosim import Master, write_csv
 from shockfmu.cosim.iso2631 import wk_gain, wk_rms, wk_sos
 from shockfmu.cosim.results import ProgressBar, plot_result, summarize
-from shockfmu.cosim.testing import build_test_fmus
 from shockfmu.fmu.build import ensure_built
+from shockfmu.scenarios.vehicles import static_tire_load
 from shockfmu.ssp.model import Component, Connection, System
 
 # ISO 2631-1:1997 Table 3, frequency weighting Wk (factor / 1000 in the table),
@@ -89,9 +91,17 @@ def test_tire_load_and_wk_figures_of_a_vehicle():
     r = Result("hand-made", t, {"car.a_s": a, "car.F_tire_dyn": 0.1 * W * a}, {},
                "gauss-seidel", 1.0 / fs, 0, 1e-3, len(t) - 1, 0, np.diff(t),
                parameters={"car": {"m_s": 250.0, "m_u": 37.5}})
-    s = summarize(r, settle=5.0)
+    s = summarize(r, settle=5.0, static_load=static_tire_load)
     assert s.a_w["car.a_s"] == pytest.approx(WK_TABLE[4.0] / math.sqrt(2.0), rel=0.02)
     assert s.tire_load["car.F_tire_dyn"] == pytest.approx(0.1 / math.sqrt(2.0), rel=1e-3)
+    # The master knows no vehicle: without a rule (or a load) the ratio is unknown, and a
+    # number or a dict given instead is used as it is.
+    assert summarize(r, settle=5.0).tire_load["car.F_tire_dyn"] is None
+    assert "n/a (static load unknown)" in summarize(r, settle=5.0).format()
+    assert summarize(r, settle=5.0, static_load=W / 2).tire_load["car.F_tire_dyn"] == \
+        pytest.approx(0.2 / math.sqrt(2.0), rel=1e-3)
+    assert summarize(r, settle=5.0, static_load={"car": W}).tire_load["car.F_tire_dyn"] == \
+        pytest.approx(0.1 / math.sqrt(2.0), rel=1e-3)
 
 
 def test_tire_load_of_a_full_car_uses_each_corners_static_load():
@@ -109,7 +119,7 @@ def test_tire_load_of_a_full_car_uses_each_corners_static_load():
     values = {f"car.F_tire_dyn_{c}": 0.2 * W * a for c, W in zip(CORNERS, car.W)}
     r = Result("hand-made", t, values, {}, "gauss-seidel", 1.0 / fs, 0, 1e-3, len(t) - 1, 0,
                np.diff(t), parameters={"car": dict(p)})
-    s = summarize(r)
+    s = summarize(r, static_load=static_tire_load)
     for c in CORNERS:
         assert s.tire_load[f"car.F_tire_dyn_{c}"] == pytest.approx(0.2 / math.sqrt(2.0), rel=1e-3)
     assert "n/a" not in s.format()

@@ -11,9 +11,10 @@ import pytest
 from scipy.signal import bilinear, sosfilt
 
 from shockfmu.cosim import Master
-from shockfmu.cosim.defaults import default_system
 from shockfmu.cosim.iso2631 import WK, WkFilter, _sections, wk_filter, wk_sos
 from shockfmu.cosim.results import CsvWriter, Envelope, Recorder, Result, summarize
+from shockfmu.scenarios.builtin import default_system
+from shockfmu.scenarios.vehicles import static_tire_load
 from shockfmu.errors import ParameterError
 
 
@@ -168,7 +169,7 @@ def test_streamed_summary_of_the_default_scenario_is_the_full_array_one(default_
         rec2 = Recorder(keep=False, chunk_rows=777, envelope=0, settle=settle)
         streamed = Master(default_system()).run(60.0, progress=False, recorder=rec2)
         assert not streamed.values
-    s = streamed.summary()
+    s = streamed.summary(static_load=static_tire_load)
     m = s.absorbers["absorber"]
     got = {"duration": s.duration, "P_avg": m["P_avg"], "P_peak": m["P_peak"],
            "v_rms": m["v_rms"], "x_rms": m["x_rms"], "x_peak": m["x_peak"],

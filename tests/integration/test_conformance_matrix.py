@@ -10,7 +10,7 @@ acceleration agree
   its CSV's 6 decimals;
 * within 2 % between Gauss-Seidel and Jacobi: the declared step is converged enough
   for the scheme not to matter (the 1 ms step shipped before gave 19 % less power in
-  Jacobi on the MMR car; see ``VEHICLE_STEP`` in :mod:`shockfmu.ssp.scenarios`).
+  Jacobi on the MMR car; see ``VEHICLE_STEP`` in :mod:`shockfmu.scenarios.systems`).
 
 ecos runs when its binary does (it needs libtbb12); otherwise its column is skipped with
 the reason. Comparisons are between importers only, never against fixed numbers.

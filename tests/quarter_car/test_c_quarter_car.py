@@ -205,7 +205,7 @@ def test_ensure_builds_once_and_rebuilds_a_stale_fmu(tmp_path):
 
 def test_built_in_system_takes_the_c_car_and_gives_the_pythonfmu_results():
     from shockfmu.cosim import Master
-    from shockfmu.cosim.defaults import default_system
+    from shockfmu.scenarios.builtin import default_system
 
     results = {}
     for vehicle in ("c", "python"):

@@ -16,7 +16,7 @@ import pytest
 
 from quarter_car.c_build import build_c_quarter_car
 from quarter_car.switched import MAX_SUBSTEPS
-from shockfmu.cosim import cli
+from shockfmu.scenarios import cosim_cli as cli
 from shockfmu.fmu.build import ensure_built
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "fmu"))

@@ -12,7 +12,7 @@ import zipfile
 
 import pytest
 
-from shockfmu.cosim import cli
+from shockfmu.scenarios import cosim_cli as cli
 from shockfmu.cosim.fmi import FMUPool
 from shockfmu.errors import CouplingError, SSPError
 from shockfmu.fmu.build import ensure_built

@@ -14,7 +14,7 @@ from shockfmu.fmu import registry
 from shockfmu.fmu.build import ensure_built
 from shockfmu.physics.rack_pinion import RackPinionAbsorber
 from shockfmu.ssp import read_ssd, read_ssv, validate
-from shockfmu.ssp.scenarios import default_dest, scenario_fmus, scenario_systems, write_scenarios
+from shockfmu.scenarios.systems import default_dest, scenario_fmus, scenario_systems, write_scenarios
 
 SSP_DIR = default_dest()
 FILES = sorted(p.name for p in SSP_DIR.glob("*.ss[dv]"))
@@ -48,7 +48,7 @@ def test_shipped_files_are_the_generated_ones(generated):
     assert FILES == produced, "ssp/ differs from write_scenarios(): regenerate it"
     for name in produced:
         assert (SSP_DIR / name).read_text() == (generated / name).read_text(), (
-            f"ssp/{name} is stale: run python -m shockfmu.ssp.scenarios")
+            f"ssp/{name} is stale: run python -m shockfmu.scenarios.systems")
 
 
 def test_fmus_referenced_relative_to_the_repo(generated):

@@ -146,8 +146,7 @@ def test_problems_inside_an_archive_name_the_member(tmp_path, fmus):
 
 
 # --------------------------------------------------------------------- doctests
-@pytest.mark.parametrize("module", ["_xml", "units", "ssv", "ssd", "write", "validate",
-                                    "scenarios"])
+@pytest.mark.parametrize("module", ["_xml", "units", "ssv", "ssd", "write", "validate"])
 def test_docstring_examples_run(module):
     mod = importlib.import_module(f"shockfmu.ssp.{module}")
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)

@@ -5,11 +5,11 @@
 * :mod:`~shockfmu.cosim.ledger` -- energy ledger of the absorbers and the power bonds
 * :mod:`~shockfmu.cosim.results` -- :class:`Result`, CSV, summary, plots, progress bar
 * :mod:`~shockfmu.cosim.iso2631` -- ISO 2631-1 Wk weighting
-* :mod:`~shockfmu.cosim.defaults` -- the built-in quarter-car system
-* :mod:`~shockfmu.cosim.cli` -- ``shockfmu cosim``
+
+It knows no vehicle, absorber or road: the built-in scenario and ``shockfmu
+cosim`` live one layer up, in :mod:`shockfmu.scenarios`.
 """
 
-from shockfmu.cosim.defaults import default_system
 from shockfmu.cosim.graph import AlgebraicLoop, DependencyGraph
 from shockfmu.cosim.master import Master
 from shockfmu.cosim.results import Result, summarize, write_csv
@@ -21,7 +21,6 @@ __all__ = [
     "DependencyGraph",
     "Master",
     "Result",
-    "default_system",
     "summarize",
     "write_csv",
 ]

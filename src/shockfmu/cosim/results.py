@@ -10,9 +10,12 @@ Summary metrics
   connection's ``factor``/``offset``);
 * ISO 2631-1 Wk-weighted RMS body acceleration (:mod:`shockfmu.cosim.iso2631`)
   of the vehicle's ``a_s`` (or ``a_heave``);
-* RMS dynamic tire load over the static load: ``(m_s + m_u) g`` for a
-  quarter car (parameters ``m_s``, ``m_u``), each corner's share for a full
-  car (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``).
+* RMS dynamic tire load (every output named ``F_tire_dyn*``) over the
+  static load of that tire. The master knows no vehicle, so the static load
+  comes from the caller: a number, a dict (component -> N), or a rule
+  ``static_load(component, variable, parameters) -> N or None`` such as
+  :func:`shockfmu.scenarios.vehicles.static_tire_load`, which knows the
+  vehicles of the shipped systems. Without one the ratio reads "n/a".
 
 The figures are computed on a uniform grid ``t_0 + k h``: the run's own
 communication points for a fixed step ``h`` (a shorter last step is left
@@ -42,14 +45,11 @@ from pathlib import Path
 
 import numpy as np
 
-from quarter_car.full_car import CORNERS, static_tire_loads
 from shockfmu.errors import ParameterError
 from shockfmu.cosim.iso2631 import WK, WkFilter
 
 __all__ = ["CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result", "Summary",
            "SummaryAccumulator", "plot_result", "summarize", "write_csv"]
-
-G_N = 9.80665  # standard gravity [m/s^2]
 
 #: Sampling rate below which the Wk weighting is not applied [Hz] (see iso2631.wk_sos).
 _WK_MIN_FS = 2.0 * WK["f3"] / 0.45
@@ -227,28 +227,6 @@ class Summary:
         if self.ledger is not None:
             lines.append(self.ledger.format())
         return "\n".join(lines)
-
-
-def _static_tire_load(par, var):
-    """Static load [N] of the tire whose dynamic force is output ``var``, or ``None``.
-
-    A quarter car (``m_s``, ``m_u``) carries ``(m_s + m_u) g``; a full car
-    (``m_s``, ``a``, ``b``, ``m_u_f``, ``m_u_r``; outputs ``F_tire_dyn_fl``
-    ... ``_rr``) carries on each tire what the full car unit computes
-    (:func:`quarter_car.full_car.static_tire_loads`).
-    """
-    try:
-        if "m_s" in par and "m_u" in par:
-            return (float(par["m_s"]) + float(par["m_u"])) * G_N
-        corner = var.rpartition("_")[2]
-        keys = ("m_s", "a", "b", "m_u_f", "m_u_r")
-        if corner in CORNERS and all(k in par for k in keys):
-            loads = static_tire_loads(*(float(par[k]) for k in keys))
-            return loads[CORNERS.index(corner)]
-    except (TypeError, ValueError, ZeroDivisionError):
-        return None
-    return None
-
 
 
 def _csv_header(names, units):
@@ -527,7 +505,30 @@ class SummaryAccumulator:
 
     def summary(self, steps="", ledger=None, system="", wall_time=None, parameters=None,
                 static_load=None, partial=None):
-        """The :class:`Summary` of what was fed (see :func:`summarize` for the arguments)."""
+        """The :class:`Summary` of what was fed.
+
+        Parameters
+        ----------
+        steps : str
+            What the run's steps were (one line of the summary).
+        ledger : shockfmu.cosim.ledger.LedgerReport or None
+            The run's energy ledger.
+        system : str
+            System name.
+        wall_time : float or None
+            Wall time of the run [s].
+        parameters : dict or None
+            Component -> parameter start values, handed to a ``static_load`` rule.
+        static_load : float, dict or callable, optional
+            Static tire load [N], as for :func:`summarize`.
+        partial : str or None
+            Why the run ended early, ``None`` for a complete run.
+
+        Returns
+        -------
+        Summary
+            The figures.
+        """
         n = self.n
         T = float(self.last[0] - self.first[0]) if n else 0.0
         absorbers = {}
@@ -560,10 +561,12 @@ class SummaryAccumulator:
             comp, _, var = name.partition(".")
             if isinstance(static_load, dict):
                 W = static_load.get(comp)
+            elif callable(static_load):
+                W = static_load(comp, var, parameters.get(comp, {}))
             elif static_load is not None:
                 W = float(static_load)
             else:
-                W = _static_tire_load(parameters.get(comp, {}), var)
+                W = None
             r = self._rms(col)
             tire[name] = r / W if W else None
         return Summary(duration=T, absorbers=absorbers, P_avg_total=p_total,
@@ -774,12 +777,18 @@ def summarize(result, settle=None, static_load=None):
     Parameters
     ----------
     result : Result
+        The run.
     settle : float, optional
-        Seconds at the start left out of the RMS figures (transients);
+        Time at the start left out of the RMS figures (transients) [s];
         default 0, or the recorder's for a run whose signals were not kept.
-    static_load : float or dict, optional
-        Static tire load [N] (or vehicle component -> load) when it cannot
-        be computed from the parameters ``m_s`` and ``m_u``.
+    static_load : float, dict or callable, optional
+        Static load of the tires [N]: one value, a dict vehicle component ->
+        load [N], or a rule ``static_load(component, variable, parameters)``
+        returning the load [N] of the tire whose dynamic force is output
+        ``variable`` of ``component`` (``parameters``: that component's start
+        values), or ``None`` when it does not know it
+        (:func:`shockfmu.scenarios.vehicles.static_tire_load` knows the
+        shipped vehicles). Without one, the tire-load ratios are ``None``.
 
     Returns
     -------

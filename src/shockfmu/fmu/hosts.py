@@ -6,7 +6,7 @@ importer.  This module steps an FMU through the same input sequence in
 * fmpy (:func:`run_fmpy`), the Python importer the shockfmu master uses,
 * libcosim (:func:`run_libcosim`), DNV's C++ co-simulation engine, through
   ``libcosimpy``,
-* a small C importer, ``tests/c_host/fmu_host.c`` (:func:`run_c_host`), which
+* a small C importer, ``fmu/c_host/fmu_host.c`` (:func:`run_c_host`), which
   runs in its own process and so proves that the FMU loads in a host that is
   not Python.
 
@@ -56,6 +56,7 @@ from shockfmu.fmu.callbacks import logging_callbacks
 
 __all__ = [
     "BARE_ENVIRONMENT",
+    "C_HOST_SOURCE",
     "HostError",
     "HostWarning",
     "communication_points",
@@ -83,7 +84,8 @@ C_HOST_EXIT_CODES = {
     4: "completed, but an FMI call returned fmi2Warning",
 }
 
-_C_HOST_SOURCE = Path(__file__).resolve().parents[3] / "tests" / "c_host" / "fmu_host.c"
+#: The C importer's source, package data beside this module (so an installed package has it).
+C_HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmu_host.c"
 
 _INSTANCE_NAME = "dut"
 
@@ -775,7 +777,8 @@ def compile_c_host(build_dir, source=None):
     build_dir : path-like
         Directory for the executable (created if missing).
     source : path-like, optional
-        C source; default ``tests/c_host/fmu_host.c`` of the source tree.
+        C source; default :data:`C_HOST_SOURCE` (``fmu/c_host/fmu_host.c``,
+        package data).
 
     Returns
     -------
@@ -790,11 +793,11 @@ def compile_c_host(build_dir, source=None):
         If the source or a C compiler is missing or compilation fails (with
         the compiler's messages).
     """
-    source = Path(source) if source is not None else _C_HOST_SOURCE
+    source = Path(source) if source is not None else C_HOST_SOURCE
     if not source.is_file():
         raise HostError(
-            f"C host source {source} not found (it lives in the source tree, "
-            "tests/c_host/fmu_host.c; pass source=...)",
+            f"C host source {source} not found (the package ships it as "
+            "shockfmu/fmu/c_host/fmu_host.c; pass source=...)",
             host="c_host",
         )
     compiler = find_c_compiler()

@@ -6,7 +6,6 @@
 * :func:`write_ssd`, :func:`pack_ssp`, :func:`unpack_ssp` -- files that
   libcosim, fmpy and the shockfmu master all read;
 * :func:`validate` -- every problem of a file, with file and line;
-* :func:`shockfmu.ssp.scenarios.write_scenarios` -- the shipped ``ssp/`` files.
 
 Every reading function raises :class:`~shockfmu.errors.SSPError` whose
 ``problems`` list each :class:`Problem` (file, line, message).

@@ -5,7 +5,7 @@ affine map to SI: ``value_SI = factor * value + offset`` (``ssc:BaseUnit``,
 FMI 2.0 ``BaseUnit``). Two units are *compatible* when their exponents are
 equal; a value then converts ``a -> b`` as ``y = (f_a x + o_a - o_b) / f_b``.
 
-:data:`KNOWN` holds the units of :data:`shockfmu.physics.unit.UNITS` (all
+:data:`KNOWN` holds the units of :data:`shockfmu.units.UNITS` (all
 coherent SI, factor 1) and a few scaled ones that measured data and other
 tools use; the writer takes definitions from it when a system does not carry
 its own.
@@ -14,10 +14,7 @@ its own.
 import math
 from dataclasses import dataclass
 
-from shockfmu.physics.unit import UNITS
-
-#: Exponent names in the order of ``ssc:BaseUnit``.
-BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+from shockfmu.units import BASE, UNITS
 
 
 @dataclass(frozen=True)

@@ -70,6 +70,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
         system has no such signal).
     """
     from shockfmu.cosim import master as master_mod
+    from shockfmu.scenarios.vehicles import static_tire_load
 
     options = dict(options or {})
     saved = master_mod.FMUPool
@@ -104,7 +105,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
         result = master_mod.Master(system, step=step, **options).run(stop_time, progress=False)
     finally:
         master_mod.FMUPool = saved
-    s = result.summary(settle=settle)
+    s = result.summary(settle=settle, static_load=static_tire_load)
 
     def largest(values):
         values = [v for v in values if v is not None and math.isfinite(v)]

@@ -1,4 +1,4 @@
-"""``shockfmu cosim``: run a system (an SSD/SSP file, or the built-in quarter car).
+"""``shockfmu cosim``: run a system (an SSD/SSP file, a shipped system, or the built-in one).
 
 ::
 
@@ -9,8 +9,12 @@
                    [--settle S] [--no-plots] [--timings]
 
 Without a system file it runs the built-in default
-(:func:`shockfmu.cosim.defaults.default_system`: quarter car + MMR absorber
-on an ISO 8608 class C road at 30 mph, 60 s) and prints the summary.  With
+(:func:`shockfmu.scenarios.builtin.default_system`: quarter car + MMR absorber
+on an ISO 8608 class C road at 30 mph, 60 s) and prints the summary.  A
+SYSTEM that is not a file but the name of a shipped system
+(``quarter_car_mmr``, see :func:`shockfmu.scenarios.systems.shipped_systems`)
+runs that one, so the shipped systems run from any folder and from an
+installed package.  With
 ``--out`` it also writes ``results.csv`` (units in the header),
 ``summary.txt`` and ``cosim_signals.png``.
 
@@ -90,9 +94,22 @@ def _positive_int(text):
 
 
 def build_parser(prog="shockfmu cosim"):
-    """The argument parser of ``shockfmu cosim``."""
+    """The argument parser of ``shockfmu cosim``.
+
+    Parameters
+    ----------
+    prog : str
+        Program name in the usage line.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser; ``system`` is an SSD/SSP path or a shipped system's name.
+    """
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
-    ap.add_argument("system", nargs="?", help="SSD or SSP file (default: built-in quarter car)")
+    ap.add_argument("system", nargs="?",
+                    help="SSD or SSP file, or the name of a shipped system (quarter_car_mmr, "
+                         "...; default: built-in quarter car)")
     ap.add_argument("--stop-time", type=_positive_float,
                     help="end time [s] (default: the system's, 60 s for the built-in one)")
     ap.add_argument("--step", type=_positive_float,
@@ -139,6 +156,7 @@ class OutputLock:
     Parameters
     ----------
     folder : path-like
+        The output folder (created when missing).
 
     Raises
     ------
@@ -227,53 +245,22 @@ class _suppress_os_error:
         return typ is not None and issubclass(typ, OSError)
 
 
-def _prebuild(path):
-    """Build the shipped FMUs an SSD names in the default FMU folder, before it is read.
-
-    A shipped system refers to ``../fmus/<name>.fmu``; when that FMU is not
-    built yet (or stale) it is built here, so that reading the file does not
-    stop at "FMU file not found".  Only names of this project's units in the
-    default FMU folder are built; any other source is left to the reader.
-    """
-    import re
-
-    from quarter_car.c_build import MODEL_IDENTIFIER, ensure_c_quarter_car
-    from shockfmu.fmu import registry
-    from shockfmu.fmu.build import default_fmu_dir, ensure_built
-
-    try:
-        text = Path(path).read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return  # the reader reports it
-    fmu_dir = Path(default_fmu_dir()).resolve()
-    names = set()
-    for uri in re.findall(r"""\bsource\s*=\s*["']([^"']+\.fmu)["']""", text):
-        p = (Path(path).parent / uri).resolve()
-        if p.parent == fmu_dir and (p.stem in registry.UNITS or p.stem == MODEL_IDENTIFIER):
-            names.add(p.stem)
-    if MODEL_IDENTIFIER in names:
-        names.discard(MODEL_IDENTIFIER)
-        ensure_c_quarter_car(fmu_dir)
-    if names:
-        ensure_built(sorted(names))
-
-
 def _load(args, workdir):
-    from shockfmu.cosim.defaults import apply_parameters, default_system
+    from shockfmu.scenarios.builtin import apply_parameters, default_system
+    from shockfmu.scenarios.systems import find_system, prebuild_fmus
 
     if args.system is None:
-        system = default_system(vehicle=args.vehicle)
+        return default_system(vehicle=args.vehicle, parameters=dict(args.param))
+    path = find_system(args.system)
+    if path.suffix.lower() == ".ssp":
+        from shockfmu.ssp.ssd import read_ssp
+
+        system = read_ssp(path, Path(workdir) / "ssp")
     else:
-        path = Path(args.system)
-        if path.suffix.lower() == ".ssp":
-            from shockfmu.ssp.ssd import read_ssp
+        from shockfmu.ssp.ssd import read_ssd  # the SSP reader is only needed for files
 
-            system = read_ssp(path, Path(workdir) / "ssp")
-        else:
-            from shockfmu.ssp.ssd import read_ssd  # the SSP reader is only needed for files
-
-            _prebuild(path)
-            system = read_ssd(path)
+        prebuild_fmus(path)
+        system = read_ssd(path)
     apply_parameters(system, dict(args.param))
     return system
 
@@ -321,6 +308,7 @@ def main(argv=None, interrupted=None):
     Parameters
     ----------
     argv : list of str, optional
+        The arguments after ``shockfmu cosim`` (default ``sys.argv[1:]``).
     interrupted : int, optional
         A signal (SIGINT, SIGTERM) that arrived before this was called: nothing
         is run.
@@ -397,6 +385,7 @@ def _run(args, workdir, interrupts):
 
     from shockfmu.cosim.master import Master
     from shockfmu.cosim.results import Recorder, plot_result
+    from shockfmu.scenarios.vehicles import static_tire_load
 
     phase("imports")
     out = Path(args.out) if args.out is not None else None
@@ -423,7 +412,7 @@ def _run(args, workdir, interrupts):
         finally:
             interrupts.master = None
         phase("run")
-        text = result.summary().format()
+        text = result.summary(static_load=static_tire_load).format()
         phase("summary")
         lines = [text]
         if out is not None:

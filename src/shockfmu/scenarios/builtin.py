@@ -1,4 +1,4 @@
-"""The built-in system: quarter car + regenerative absorber + ISO 8608 road.
+"""The built-in scenario: quarter car + regenerative absorber + ISO 8608 road.
 
 ::
 
@@ -23,13 +23,13 @@ in the registry yet are built from their ``module:Class`` beside the others.
 
 from __future__ import annotations
 
+from quarter_car.road import CLASSES, KINDS, MPH
 from shockfmu.errors import ParameterError
 from shockfmu.physics.registry import VEHICLE_PARAMETERS
 from shockfmu.ssp.model import Component, Connection, System
 
-__all__ = ["MPH", "default_system", "apply_parameters", "fmu_path", "vehicle_fmu"]
-
-MPH = 0.44704  # [m/s] per mile per hour (exact)
+__all__ = ["MPH", "default_system", "apply_parameters", "fmu_path", "system_name",
+           "vehicle_fmu"]
 
 #: Unit classes of the vehicle and road FMUs, tried when a name is not registered.
 _FALLBACK = {
@@ -37,8 +37,6 @@ _FALLBACK = {
     "road": ("road_profile", "quarter_car.road:RoadProfile"),
     "road_profile": ("road_profile", "quarter_car.road:RoadProfile"),
 }
-
-_ROAD_CLASSES = "ABCDEFGH"
 
 
 def fmu_path(name):
@@ -53,6 +51,7 @@ def fmu_path(name):
     Returns
     -------
     pathlib.Path
+        The FMU file.
     """
     from shockfmu.fmu import registry
     from shockfmu.fmu.build import build_unit, default_fmu_dir, ensure_built, plan_bundle, \
@@ -110,7 +109,7 @@ def vehicle_fmu(vehicle="auto"):
 
 
 def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60.0, step=2e-3,
-                   seed=1, vehicle="auto"):
+                   seed=1, vehicle="auto", parameters=None):
     """The default quarter-car system.
 
     Parameters
@@ -130,22 +129,27 @@ def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60
         Seed of the random road.
     vehicle : {"auto", "c", "python"}
         Which quarter car FMU (see :func:`vehicle_fmu`).
+    parameters : dict, optional
+        ``{"component.variable": value}`` start values set on top (what
+        ``--param`` gives, :func:`apply_parameters`); the system's name is
+        made from the values after them, so ``road.road_class = 3`` names a
+        class D road.
 
     Returns
     -------
     shockfmu.ssp.model.System
+        The system: road, car and absorber, connected by the port contract.
     """
     if isinstance(road_class, str):
-        if road_class.upper() not in _ROAD_CLASSES or len(road_class) != 1:
+        if road_class.upper() not in CLASSES or len(road_class) != 1:
             raise ParameterError(f"road_class = {road_class!r}: must be one of A ... H")
-        k = _ROAD_CLASSES.index(road_class.upper())
+        k = CLASSES.index(road_class.upper())
     else:
         k = int(road_class)
     car, kind = vehicle_fmu(vehicle)
     paths = {"car": car, "road": fmu_path("road"), "absorber": fmu_path(absorber)}
-    return System(
-        name=f"quarter car ({kind}) + {absorber} on an ISO 8608 class {_ROAD_CLASSES[k]} road "
-             f"at {speed / MPH:.3g} mph",
+    system = System(
+        name="",
         components=[
             Component("road", str(paths["road"]),
                       parameters={"kind": 1.0, "road_class": float(k), "V": float(speed),
@@ -165,10 +169,69 @@ def default_system(absorber="mmr", road_class="C", speed=30.0 * MPH, duration=60
         stop_time=float(duration),
         step_size=float(step),
     )
+    apply_parameters(system, dict(parameters or {}))
+    system.name = system_name(system, kind, absorber)
+    return system
+
+
+def system_name(system, vehicle_kind, absorber):
+    """The one-line name of the built-in system from its road's current start values.
+
+    Parameters
+    ----------
+    system : shockfmu.ssp.model.System
+        A system with a ``road`` component (:func:`default_system`).
+    vehicle_kind : str
+        ``"C"`` or ``"pythonfmu"`` (see :func:`vehicle_fmu`).
+    absorber : str
+        Absorber FMU name.
+
+    Returns
+    -------
+    str
+        E.g. ``"quarter car (C) + mmr on an ISO 8608 class D road at 30 mph"``.
+
+    Examples
+    --------
+    >>> s = System("", [Component("road", "road.fmu", parameters={
+    ...     "kind": 1.0, "road_class": 3.0, "V": 30 * MPH})], [])
+    >>> system_name(s, "C", "mmr")
+    'quarter car (C) + mmr on an ISO 8608 class D road at 30 mph'
+    >>> s.component("road").parameters["kind"] = 2.0
+    >>> system_name(s, "C", "mmr")
+    'quarter car (C) + mmr on a sine road at 30 mph'
+    """
+    road = system.component("road").parameters
+    names = {v: k for k, v in KINDS.items()}
+    road_text = "a road"
+    try:
+        kind = int(float(road.get("kind", KINDS["iso8608"])))
+        k = int(float(road.get("road_class", 2)))
+        if kind == KINDS["iso8608"] and 0 <= k < len(CLASSES):
+            road_text = f"an ISO 8608 class {CLASSES[k]} road"
+        elif kind in names and kind != KINDS["iso8608"]:
+            road_text = f"a {names[kind]} road"
+        speed = f" at {float(road['V']) / MPH:.3g} mph" if "V" in road else ""
+    except (TypeError, ValueError):
+        speed = ""  # a value the road unit will refuse, with its own message
+    return f"quarter car ({vehicle_kind}) + {absorber} on {road_text}{speed}"
 
 
 def apply_parameters(system, overrides):
     """Set ``{"component.variable": value}`` start values on a system (in place).
+
+    Parameters
+    ----------
+    system : shockfmu.ssp.model.System
+        The system to change.
+    overrides : dict
+        ``"component.variable"`` -> value (a float, or a string for a String
+        parameter).
+
+    Returns
+    -------
+    shockfmu.ssp.model.System
+        ``system`` itself.
 
     Raises
     ------

@@ -1,7 +1,7 @@
-"""The system files shipped in ``ssp/``: bench tests and vehicles, written from data.
+"""The system files shipped in ``ssp/``: written from data, found from anywhere.
 
-Run ``python -m shockfmu.ssp.scenarios`` (or call :func:`write_scenarios`) to
-regenerate them. Every file references its FMUs as ``../fmus/<name>.fmu``
+Run ``python -m shockfmu.scenarios.systems`` (or call :func:`write_scenarios`)
+to regenerate them. Every file references its FMUs as ``../fmus/<name>.fmu``
 (what ``shockfmu build`` makes) and declares only the connectors it
 connects, with their units (the port contract: ``x`` m, ``v`` m/s, ``F`` N,
 ``R_load`` ohm).
@@ -25,14 +25,36 @@ system drives it from the controller.
 
 Everything that names a unit or a port is data at the top of this module, so
 a renamed unit or port is a one-line change.
+
+Where the files are found
+-------------------------
+The top-level ``ssp/`` folder of the checkout is where they are edited. A
+wheel carries a copy as package data (``shockfmu/scenarios/shipped/``, put
+there by the build, see ``setup.py``). :func:`shipped_dir` gives a folder
+whose files run: the checkout's ``ssp/`` beside ``fmus/``; for an installed
+package, copies in ``<FMU folder>/systems/`` whose FMU sources point at the
+FMU folder (:func:`shockfmu.fmu.build.default_fmu_dir`, a user cache folder).
+:func:`find_system` lets ``shockfmu cosim quarter_car_mmr`` name one from
+any folder.
 """
 
+import os
+import re
 from pathlib import Path
 
+from quarter_car.full_car import PRESETS as FULL_CAR_PRESETS
 from shockfmu.physics.registry import VEHICLE_PARAMETERS
 from shockfmu.ssp.model import Component, Connection, Connector, System
 from shockfmu.ssp.ssv import write_ssv
 from shockfmu.ssp.write import write_ssd
+
+__all__ = ["PACKAGE_DATA", "default_dest", "find_system", "prebuild_fmus", "scenario_fmus",
+           "scenario_systems", "shipped_dir", "shipped_systems", "source_dir", "write_scenarios"]
+
+#: Where a wheel carries the shipped files (copied there from ``ssp/`` by the build).
+PACKAGE_DATA = Path(__file__).resolve().parent / "shipped"
+#: What of ``ssp/`` is shipped (``glob`` patterns relative to it).
+SHIPPED_PATTERNS = ("*.ssd", "*.ssv", "sweeps/*.toml")
 
 #: FMU name of each role (``fmus/<name>.fmu``).
 FMU = {
@@ -47,8 +69,8 @@ ABSORBERS = ("rack_pinion", "mmr", "ball_screw_mmr", "viscous")
 #: The absorber of the full-car and semi-active systems.
 SEMIACTIVE_ABSORBER = "mmr"
 CORNERS = ("fl", "fr", "rl", "rr")
-#: Wheelbase of the full car [m]: 130 in (``suv_suburban`` preset of quarter_car/full_car.py).
-WHEELBASE = 130 * 0.0254
+#: Wheelbase of the full car [m]: ``a + b`` of its ``suv_suburban`` preset (130 in).
+WHEELBASE = FULL_CAR_PRESETS["suv_suburban"]["a"] + FULL_CAR_PRESETS["suv_suburban"]["b"]
 
 _ABSORBER_PORTS = {"x": ("input", "m"), "v": ("input", "m/s"), "R_load": ("input", "ohm"),
                    "F": ("output", "N")}
@@ -206,6 +228,11 @@ def scenario_systems(dest, fmu_dir=None):
         The folder the files go to (created; ``.ssv`` files are written there now).
     fmu_dir : path-like, optional
         Folder of the FMUs (default ``dest/../fmus``).
+
+    Returns
+    -------
+    dict
+        File stem -> :class:`~shockfmu.ssp.model.System`.
     """
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -220,13 +247,168 @@ def scenario_systems(dest, fmu_dir=None):
 
 
 def scenario_fmus(system):
-    """Names of the FMUs a scenario system uses (sorted)."""
+    """Names of the FMUs a scenario system uses.
+
+    Parameters
+    ----------
+    system : shockfmu.ssp.model.System
+        A system of :func:`scenario_systems`.
+
+    Returns
+    -------
+    list of str
+        The FMU file stems, sorted.
+    """
     return sorted({Path(c.source).stem for c in system.components})
 
 
+def _checkout_ssp():
+    """``ssp/`` of the source checkout this package runs from, or ``None`` when installed."""
+    from shockfmu.fmu.build import repo_root
+
+    root = repo_root()
+    return root / "ssp" if root is not None and (root / "ssp").is_dir() else None
+
+
 def default_dest():
-    """``ssp/`` at the root of the source checkout (beside ``src/``)."""
-    return Path(__file__).resolve().parents[3] / "ssp"
+    """Where :func:`write_scenarios` writes by default: ``ssp/`` of the checkout.
+
+    Returns
+    -------
+    pathlib.Path
+        ``ssp/`` beside ``src/`` (for an installed package, which has no
+        checkout, ``ssp/`` in the current folder).
+    """
+    return _checkout_ssp() or Path.cwd() / "ssp"
+
+
+def source_dir():
+    """The folder the shipped files are read from.
+
+    Returns
+    -------
+    pathlib.Path
+        The checkout's ``ssp/`` when the package runs from one, else the
+        package data :data:`PACKAGE_DATA`.
+    """
+    return _checkout_ssp() or PACKAGE_DATA
+
+
+def _shipped_files(folder):
+    return sorted(p for pattern in SHIPPED_PATTERNS for p in Path(folder).glob(pattern))
+
+
+def shipped_dir():
+    """A folder holding the shipped files, ready to run (FMU sources resolvable).
+
+    From a checkout, its ``ssp/`` (whose ``../fmus/`` is the FMU folder).
+    Installed, the package data copied to ``<FMU folder>/systems/`` with each
+    ``source="../fmus/<name>.fmu"`` pointing at the FMU folder instead; a copy
+    is rewritten only when it differs, so a second call writes nothing.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder (``*.ssd``, ``*.ssv`` and ``sweeps/*.toml``).
+    """
+    checkout = _checkout_ssp()
+    if checkout is not None:
+        return checkout
+    from shockfmu.fmu.build import default_fmu_dir
+
+    fmu_dir = Path(default_fmu_dir())
+    dest = fmu_dir / "systems"
+    to_fmus = Path(os.path.relpath(fmu_dir, dest)).as_posix()
+    for src in _shipped_files(PACKAGE_DATA):
+        rel = src.relative_to(PACKAGE_DATA)
+        text = src.read_text(encoding="utf-8")
+        if src.suffix == ".ssd":
+            text = re.sub(r'(\bsource=")\.\./fmus/', rf"\g<1>{to_fmus}/", text)
+        out = dest / rel
+        if out.is_file() and out.read_text(encoding="utf-8") == text:
+            continue
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, out)
+    return dest
+
+
+def shipped_systems():
+    """The shipped system descriptions, ready to run.
+
+    Returns
+    -------
+    dict
+        File stem (``"quarter_car_mmr"``) -> path of its ``.ssd`` in
+        :func:`shipped_dir`.
+    """
+    return {p.stem: p for p in sorted(shipped_dir().glob("*.ssd"))}
+
+
+def find_system(name):
+    """The file a ``shockfmu cosim SYSTEM`` argument means.
+
+    Parameters
+    ----------
+    name : str or path-like
+        A path; or, when no such file exists, the name of a shipped system:
+        its stem (``"quarter_car_mmr"``), its file name, or ``ssp/<file>``
+        as the README writes it.
+
+    Returns
+    -------
+    pathlib.Path
+        ``name`` itself when it exists or names no shipped system (the
+        reader then reports what is wrong with it), else the shipped file.
+
+    Examples
+    --------
+    >>> find_system("no_such_system.ssd")
+    PosixPath('no_such_system.ssd')
+    """
+    path = Path(name)
+    if path.exists() or path.suffix.lower() not in ("", ".ssd") \
+            or path.parent.name not in ("", "ssp"):
+        return path
+    if path.stem not in {p.stem for p in _shipped_files(source_dir()) if p.suffix == ".ssd"}:
+        return path
+    return shipped_systems()[path.stem]
+
+
+def prebuild_fmus(path):
+    """Build the project's FMUs an SSD names in the default FMU folder, before it is read.
+
+    A shipped system refers to ``../fmus/<name>.fmu``; when that FMU is not
+    built yet (or stale) it is built here, so that reading the file does not
+    stop at "FMU file not found". Only names of this project's units in the
+    default FMU folder are built; any other source is left to the reader.
+
+    Parameters
+    ----------
+    path : path-like
+        The system description (``.ssd``); a file that cannot be read is
+        left to the reader to report.
+    """
+    from quarter_car.c_build import MODEL_IDENTIFIER, ensure_c_quarter_car
+    from shockfmu.fmu import registry
+    from shockfmu.fmu.build import default_fmu_dir, ensure_built
+
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return  # the reader reports it
+    fmu_dir = Path(default_fmu_dir()).resolve()
+    names = set()
+    for uri in re.findall(r"""\bsource\s*=\s*["']([^"']+\.fmu)["']""", text):
+        p = (Path(path).parent / uri).resolve()
+        if p.parent == fmu_dir and (p.stem in registry.UNITS or p.stem == MODEL_IDENTIFIER):
+            names.add(p.stem)
+    if MODEL_IDENTIFIER in names:
+        names.discard(MODEL_IDENTIFIER)
+        ensure_c_quarter_car(fmu_dir)
+    if names:
+        ensure_built(sorted(names))
 
 
 def write_scenarios(dest=None, fmu_dir=None):
@@ -235,7 +417,7 @@ def write_scenarios(dest=None, fmu_dir=None):
     Parameters
     ----------
     dest : path-like, optional
-        Output folder (created if needed); default ``ssp/`` of the checkout.
+        Output folder (created if needed); default :func:`default_dest`.
     fmu_dir : path-like, optional
         Folder of the FMUs the files reference (default ``dest/../fmus``,
         so the files say ``../fmus/<name>.fmu``).

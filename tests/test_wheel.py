@@ -27,6 +27,24 @@ SOURCES = ("src", "quarter_car", "ssp", "pyproject.toml", "setup.py", "MANIFEST.
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "build", "dist")
 
 
+def _build_requirements_installed():
+    """``setuptools>=68`` and a ``bdist_wheel`` (setuptools' own from 70.1, else ``wheel``)."""
+    try:
+        import setuptools
+    except ImportError:
+        return False
+    version = tuple(int(x) for x in setuptools.__version__.split(".")[:2] if x.isdigit())
+    if version < (68, 0):
+        return False
+    if version >= (70, 1):
+        return True
+    try:
+        import wheel  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def _run(cmd, timeout=300, **kw):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
     assert proc.returncode == 0, f"{cmd}: exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
@@ -46,9 +64,13 @@ def installed(tmp_path_factory):
         else:
             shutil.copy2(p, src / name)
     dist = base / "dist"
-    # pip's default build isolation: the build requirements of pyproject.toml, as for the
-    # README's install.
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)])
+    # Offline with the build requirements at hand; else pip's build isolation fetches them,
+    # as the README's install does.
+    isolation = []
+    if _build_requirements_installed():
+        isolation = ["--no-build-isolation"]
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", *isolation, "-w", str(dist),
+          str(src)])
     wheel, = dist.glob("shockfmu-*.whl")
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)])

@@ -135,7 +135,21 @@ class Result:
         return list(self.values)
 
     def to_csv(self, path, every=1):
-        """Write the signals as CSV with units in the header; see :func:`write_csv`."""
+        """Write the signals as CSV with units in the header; see :func:`write_csv`.
+
+        Parameters
+        ----------
+        path : path-like
+            File to write (parent directories are created).
+        every : int
+            Write every ``every``-th communication point (1: all); the last one
+            is always written.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         return write_csv(self, path, every)
 
     def summary(self, settle=None, static_load=None):
@@ -144,6 +158,21 @@ class Result:
         For a run whose recorder did not keep the signals, the summary is the
         one the recorder computed while the run went on (``settle`` must then
         be the recorder's or ``None``).
+
+        Parameters
+        ----------
+        settle : float, optional
+            Time at the start left out of the RMS figures [s]; default 0, or
+            the recorder's for a run whose signals were not kept.
+        static_load : float, dict or callable, optional
+            Static load of the tires [N]: one value, a dict component -> load,
+            or a rule ``static_load(component, variable, parameters)``; see
+            :func:`summarize`.
+
+        Returns
+        -------
+        Summary
+            The key figures of the run.
         """
         return summarize(self, settle=settle, static_load=static_load)
 
@@ -194,14 +223,30 @@ class Summary:
     partial: str | None = None
 
     def as_dict(self):
-        """Plain data."""
+        """Plain data.
+
+        Returns
+        -------
+        dict
+            ``duration`` [s], ``absorbers`` (absorber -> ``P_avg``, ``P_peak``
+            [W], ``v_rms`` [m/s], ``x_rms``, ``x_peak`` [m]), ``P_avg_total``,
+            ``P_peak_total`` [W], ``a_w`` [m/s^2], ``tire_load`` [-], ``steps``
+            and ``partial`` (text); the ledger, system and wall time are left out.
+        """
         return {"duration": self.duration, "absorbers": self.absorbers,
                 "P_avg_total": self.P_avg_total, "P_peak_total": self.P_peak_total,
                 "a_w": self.a_w, "tire_load": self.tire_load, "steps": self.steps,
                 "partial": self.partial}
 
     def format(self):
-        """A readable text block."""
+        """A readable text block.
+
+        Returns
+        -------
+        str
+            One line per figure, travel in mm and the other figures in the SI
+            units of :class:`Summary`, then the energy ledger if there is one.
+        """
         lines = [f"co-simulation summary ({self.duration:g} s; {self.steps})"]
         if self.partial:
             lines.append(f"  PARTIAL RESULTS: {self.partial}")
@@ -282,7 +327,20 @@ class CsvWriter:
         self._pending = None  # the last row received, if it was thinned out
 
     def write(self, times, rows):
-        """Append the rows ``rows`` (shape ``(n, len(names))``) at ``times``."""
+        """Append the rows ``rows`` (shape ``(n, len(names))``) at ``times``.
+
+        Only the rows whose running index (over all chunks) is a multiple of
+        ``every`` are written now; the last one received is held back until
+        :meth:`close` if it was thinned out.
+
+        Parameters
+        ----------
+        times : ndarray, shape (n,)
+            Communication points [s].
+        rows : ndarray, shape (n, len(names))
+            Values at ``times``, column ``j`` in the unit of ``names[j]``
+            [unit of the column, as in ``units``].
+        """
         n = len(times)
         if not n:
             return
@@ -295,7 +353,15 @@ class CsvWriter:
         self._count += n
 
     def close(self):
-        """Write the last row if it was thinned out, then rename the file into place."""
+        """Write the last row if it was thinned out, then rename the file into place.
+
+        Calling it again does nothing more.
+
+        Returns
+        -------
+        pathlib.Path
+            The final file, ``path``.
+        """
         if self._file is None:
             return self.path
         if self._pending is not None:
@@ -329,6 +395,7 @@ def write_csv(result, path, every=1):
     Parameters
     ----------
     result : Result
+        The run; its recorder must have kept the signals.
     path : path-like
         File to write (parent directories are created); written to a
         temporary file in the same folder and renamed.
@@ -339,6 +406,7 @@ def write_csv(result, path, every=1):
     Returns
     -------
     pathlib.Path
+        The file written.
 
     Raises
     ------
@@ -463,7 +531,19 @@ class SummaryAccumulator:
         return np.where(exact, times[idx], g), ri
 
     def feed(self, times, rows):
-        """Take the next chunk: ``times`` (n,) and ``rows`` (n, len(names))."""
+        """Take the next chunk: ``times`` (n,) and ``rows`` (n, len(names)).
+
+        Parameters
+        ----------
+        times : array_like, shape (n,)
+            Communication points, increasing and after those of the chunks
+            before [s].
+        rows : array_like, shape (n, len(names))
+            Values at ``times``, column ``j`` in the unit of ``names[j]``
+            [unit of the column]; the figures assume SI (``P_load`` in W,
+            ``E_harvested`` in J, ``v`` in m/s, ``x`` in m, accelerations in
+            m/s^2, tire loads in N).
+        """
         if not len(times):
             return
         t, y = self._grid(np.asarray(times, dtype=float), np.asarray(rows, dtype=float))
@@ -604,7 +684,15 @@ class Envelope:
         return self.t0, self.t_last
 
     def feed(self, times, rows):
-        """Take the next chunk (times increasing)."""
+        """Take the next chunk (times increasing).
+
+        Parameters
+        ----------
+        times : array_like, shape (n,)
+            Communication points, increasing and after those fed before [s].
+        rows : ndarray, shape (n, ncols)
+            Values at ``times`` [unit of each column].
+        """
         if not len(times):
             return
         b = np.clip(((np.asarray(times) - self.t0) / self.width).astype(np.int64), 0, self.B - 1)
@@ -617,7 +705,16 @@ class Envelope:
         self.t_last = float(times[-1])
 
     def series(self):
-        """``(t, y)``: two points per filled slice, ``y`` of shape ``(2 m, ncols)``."""
+        """``(t, y)``: two points per filled slice, ``y`` of shape ``(2 m, ncols)``.
+
+        Returns
+        -------
+        t : ndarray, shape (2 m,)
+            The first time fed in each of the ``m`` filled slices, twice [s].
+        y : ndarray, shape (2 m, ncols)
+            Per slice its minimum then its maximum of every column [unit of the
+            column].
+        """
         used = ~np.isnan(self.t)
         t = np.repeat(self.t[used], 2)
         y = np.empty((len(t), self.lo.shape[1]))
@@ -680,8 +777,10 @@ class Recorder:
         units : list
             Their units.
         inputs : list of (str, int, float, float, str or None)
-            Connected inputs: name, column of the source output, factor,
-            offset, unit.
+            Connected inputs: name, column of the source output, factor [unit
+            of the input per unit of the output], offset [unit of the input]
+            (``input = factor * output + offset``), unit symbol. An input
+            whose name is already an output column adds nothing.
         t0, t_end : float
             Start and stop time [s].
         h : float
@@ -708,7 +807,19 @@ class Recorder:
         self.first = self.last = None
 
     def write(self, times, rows):
-        """Take ``rows`` (shape ``(n, len(names))`` of :meth:`begin`) at ``times``."""
+        """Take ``rows`` (shape ``(n, len(names))`` of :meth:`begin`) at ``times``.
+
+        The connected inputs are added as columns, then the full rows go to
+        what keeps, writes and summarises them.
+
+        Parameters
+        ----------
+        times : array_like, shape (n,)
+            Communication points [s].
+        rows : ndarray, shape (n, len(names))
+            Output values at ``times``, in the order of ``names`` of
+            :meth:`begin` [unit of each output, as in ``units``].
+        """
         n = len(times)
         if not n:
             return
@@ -733,13 +844,29 @@ class Recorder:
         self.seconds += _time.perf_counter() - start
 
     def first_last(self):
-        """Name -> array of the first and last recorded value (for the energy ledger)."""
+        """Name -> array of the first and last recorded value (for the energy ledger).
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``"component.variable"`` -> ``[first, last]`` value [unit of the
+            signal, as in ``units``]; empty before the first :meth:`write`.
+        """
         if self.first is None:
             return {}
         return {n: np.array([self.first[j], self.last[j]]) for j, n in enumerate(self.names)}
 
     def arrays(self):
-        """``(time, values)`` of what was kept (empty when ``keep`` is false)."""
+        """``(time, values)`` of what was kept (empty when ``keep`` is false).
+
+        Returns
+        -------
+        time : ndarray
+            Every communication point received [s].
+        values : dict of str to ndarray
+            ``"component.variable"`` -> one value per time [unit of the
+            signal, as in ``units``].
+        """
         if not self.keep or not self._times:
             return np.zeros(0), {}
         if len(self._times) > 1:
@@ -749,7 +876,13 @@ class Recorder:
         return t, {n: rows[:, j] for j, n in enumerate(self.names)}
 
     def close(self):
-        """Put the CSV file in place (if any); returns its path or ``None``."""
+        """Put the CSV file in place (if any); returns its path or ``None``.
+
+        Returns
+        -------
+        pathlib.Path or None
+            The CSV file, ``None`` when the recorder writes none.
+        """
         return self.csv.close() if self.csv is not None else None
 
     def discard(self):
@@ -988,6 +1121,8 @@ def plot_result(result, out_dir, prefix="cosim"):
     Parameters
     ----------
     result : Result
+        The run; when its recorder did not keep the signals, the recorder's
+        envelope is drawn.
     out_dir : path-like
         Directory for the files (created).
     prefix : str
@@ -1055,7 +1190,16 @@ class ProgressBar:
         self.drawn = False
 
     def update(self, t):
-        """Report that the simulation reached time ``t``."""
+        """Report that the simulation reached time ``t``.
+
+        The bar is drawn only after ``delay`` wall-clock seconds and then at
+        most every 0.2 s.
+
+        Parameters
+        ----------
+        t : float
+            Simulated time reached [s].
+        """
         if not self.enabled:
             return
         now = _time.perf_counter()

@@ -456,7 +456,8 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
     fmu_path : path-like
         FMI 2.0 co-simulation FMU.
     inputs : mapping of str to sequence of float
-        Input name -> one value per step; value ``k`` is applied over
+        Input name -> one value per step, in the unit the FMU declares for
+        that input [unit of the input]; value ``k`` is applied over
         ``[t_k, t_k + step)``.  All sequences have the same length.
     outputs : list of str
         Real variables to read after each step.
@@ -465,14 +466,16 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
     start : float, optional
         Start time ``t_0`` [s].
     parameters : mapping of str to float, optional
-        Real parameters, set before initialisation.
+        Real parameters, in the units the FMU declares for them [unit of
+        each parameter]; set before initialisation.
     n_steps : int, optional
         Number of steps; needed only when `inputs` is empty.
 
     Returns
     -------
     dict of str to list of float
-        Output name -> value at ``t_{k+1}`` for each step ``k``.
+        Output name -> value at ``t_{k+1}`` for each step ``k``, in the unit
+        the FMU declares for that output [unit of the output].
 
     Raises
     ------
@@ -605,7 +608,8 @@ def run_libcosim(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *,
     fmu_path : path-like
         FMI 2.0 co-simulation FMU.
     inputs : mapping of str to sequence of float
-        Input name -> one value per step; value ``k`` is applied over
+        Input name -> one value per step, in the unit the FMU declares for
+        that input [unit of the input]; value ``k`` is applied over
         ``[t_k, t_k + step)``.
     outputs : list of str
         Real variables to read after each step.
@@ -614,7 +618,8 @@ def run_libcosim(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *,
     start : float, optional
         Start time ``t_0`` [s]; a whole number of nanoseconds.
     parameters : mapping of str to float, optional
-        Real parameters, given to libcosim as initial values (applied
+        Real parameters, in the units the FMU declares for them [unit of
+        each parameter]; given to libcosim as initial values (applied
         before initialisation).
     n_steps : int, optional
         Number of steps; needed only when `inputs` is empty.
@@ -622,7 +627,8 @@ def run_libcosim(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *,
     Returns
     -------
     dict of str to list of float
-        Output name -> value at ``t_{k+1}`` for each step ``k``.
+        Output name -> value at ``t_{k+1}`` for each step ``k``, in the unit
+        the FMU declares for that output [unit of the output].
 
     Raises
     ------
@@ -843,7 +849,8 @@ def run_c_host(
     fmu_path : path-like
         FMI 2.0 co-simulation FMU with a ``binaries/linux64`` library.
     inputs : mapping of str to sequence of float
-        Input name -> one value per step; value ``k`` is applied over
+        Input name -> one value per step, in the unit the FMU declares for
+        that input [unit of the input]; value ``k`` is applied over
         ``[t_k, t_k + step)``.
     outputs : list of str
         Real variables to read after each step.
@@ -852,7 +859,8 @@ def run_c_host(
     start : float, optional
         Start time ``t_0`` [s].
     parameters : mapping of str to float, optional
-        Real parameters, set before initialisation.
+        Real parameters, in the units the FMU declares for them [unit of
+        each parameter]; set before initialisation.
     n_steps : int, optional
         Number of steps; needed only when `inputs` is empty.
     executable : path-like, optional
@@ -863,7 +871,7 @@ def run_c_host(
         :data:`BARE_ENVIRONMENT` when `bare`.  Unless `bare`, the variables
         of :func:`host_environment` are merged in.
     timeout : float, optional
-        Seconds before the host is killed.
+        Wall-clock time before the host is killed [s]; default: no limit.
     allow_unload_crash : bool, optional
         If True, a host that wrote every output and then died while freeing
         or unloading the FMU gives its results with a :class:`HostWarning`
@@ -880,7 +888,8 @@ def run_c_host(
     Returns
     -------
     dict of str to list of float
-        Output name -> value at ``t_{k+1}`` for each step ``k``.  Values
+        Output name -> value at ``t_{k+1}`` for each step ``k``, in the unit
+        the FMU declares for that output [unit of the output].  Values
         cross the process boundary as ``repr`` / ``%.17g`` text, which
         round-trips every double.
 

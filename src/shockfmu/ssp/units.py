@@ -38,7 +38,35 @@ class UnitDef:
 
     @classmethod
     def from_dict(cls, name, exponents, factor=1.0, offset=0.0):
-        """Build from ``{"m": 1, "s": -1}``-style exponents."""
+        """Build from ``{"m": 1, "s": -1}``-style exponents.
+
+        Parameters
+        ----------
+        name : str
+            Unit symbol, e.g. ``"km/h"``.
+        exponents : mapping of str to int
+            Exponent per SI base unit of :data:`BASE`; base units left out are 0.
+        factor : float, optional
+            Scale to SI in ``value_SI = factor * value + offset`` [SI unit per unit],
+            e.g. ``1e-3`` for ``"mm"``.
+        offset : float, optional
+            Offset to SI in the same map [SI unit], e.g. ``273.15`` for ``"degC"``.
+
+        Returns
+        -------
+        UnitDef
+            The unit, exponents in the order of :data:`BASE`.
+
+        Raises
+        ------
+        ValueError
+            If ``exponents`` names a base unit not in :data:`BASE`.
+
+        Examples
+        --------
+        >>> UnitDef.from_dict("mm/s", {"m": 1, "s": -1}, 1e-3).dimension()
+        'm s-1'
+        """
         unknown = set(exponents) - set(BASE)
         if unknown:
             raise ValueError(f"unit {name!r}: unknown base units {sorted(unknown)}")
@@ -46,13 +74,36 @@ class UnitDef:
                    float(offset))
 
     def same_as(self, other):
-        """``True`` if both define the same quantity scale (names may differ)."""
+        """``True`` if both define the same quantity scale (names may differ).
+
+        Parameters
+        ----------
+        other : UnitDef
+            The unit to compare with.
+
+        Returns
+        -------
+        bool
+            Equal exponents, and factor and offset equal to a relative 1e-12.
+
+        Examples
+        --------
+        >>> KNOWN["kN"].same_as(UnitDef.from_dict("kilonewton", {"kg": 1, "m": 1, "s": -2}, 1e3))
+        True
+        """
         return (self.exponents == other.exponents
                 and math.isclose(self.factor, other.factor, rel_tol=1e-12)
                 and math.isclose(self.offset, other.offset, rel_tol=1e-12, abs_tol=1e-300))
 
     def dimension(self):
-        """Exponents as text, e.g. ``"kg m s-2"`` (``"1"`` when dimensionless)."""
+        """Exponents as text, e.g. ``"kg m s-2"`` (``"1"`` when dimensionless).
+
+        Returns
+        -------
+        str
+            The base units with a nonzero exponent, in the order of :data:`BASE`,
+            the exponent written after the symbol unless it is 1.
+        """
         parts = [b if e == 1 else f"{b}{e}" for b, e in zip(BASE, self.exponents) if e]
         return " ".join(parts) or "1"
 
@@ -68,8 +119,10 @@ def conversion(a, b):
     Returns
     -------
     tuple of float or None
-        ``(factor, offset)``, or ``None`` when the units are incompatible
-        (different exponents).
+        ``(factor, offset)``: ``factor`` in [unit b per unit a] (dimensionless
+        for units of one quantity, e.g. 0.001 from mm to m) and ``offset`` in
+        [unit b]; or ``None`` when the units are incompatible (different
+        exponents).
 
     Examples
     --------

@@ -47,13 +47,14 @@ rear corner equals the ``suv_suburban_rear`` quarter car.
 import math
 
 from shockfmu.errors import ParameterError
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from operator import itemgetter
 
-from quarter_car.quarter_car import G_N
+from shockfmu.physics.constants import G_N, INCH, LB
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
+
 from quarter_car.switched import ContactSystem, WorkLimitError
 
 CORNERS = ("fl", "fr", "rl", "rr")
-_LB = 0.45359237  # [kg]
 
 
 def static_tire_loads(m_s, a, b, m_u_f, m_u_r):
@@ -74,10 +75,10 @@ def static_tire_loads(m_s, a, b, m_u_f, m_u_r):
 
 
 def _suburban():
-    L = 130.0 * 0.0254
+    L = 130.0 * INCH
     m_u_f, m_u_r = 55.0, 75.0
-    front = 2584.0 * _LB - 2.0 * m_u_f  # sprung share of the front axle [kg]
-    rear = 2230.0 * _LB - 2.0 * m_u_r
+    front = 2584.0 * LB - 2.0 * m_u_f  # sprung share of the front axle [kg]
+    rear = 2230.0 * LB - 2.0 * m_u_r
     m_s = front + rear
     a = L * rear / m_s
     b = L - a
@@ -106,7 +107,7 @@ PRESETS = {"suv_suburban": _suburban()}
 _D = PRESETS["suv_suburban"]
 
 
-class FullCar:
+class FullCar(PortedUnit):
     """Full-car vehicle unit with four absorber ports; see :mod:`shockfmu.physics.unit`.
 
     Parameters
@@ -131,10 +132,10 @@ class FullCar:
     Examples
     --------
     >>> car = FullCar()
-    >>> car.inputs[car.input_index["F_fl"]] = 500.0
+    >>> car.inputs[car.IN.F_fl] = 500.0
     >>> car.step(0.0, 1e-3) is None
     True
-    >>> car.outputs[car.output_index["roll"]] < 0.0   # pushed down at the left front
+    >>> car.outputs[car.OUT.roll] < 0.0   # pushed down at the left front
     True
     """
 
@@ -229,7 +230,7 @@ class FullCar:
     def reset(self):
         """Return to rest at static equilibrium."""
         self.t = 0.0
-        self.y = (0.0,) * 14 + tuple(self.inputs[4 + 2 * i] for i in range(4))
+        self.y = (0.0,) * 14 + _READ_Z_R(self.inputs)
         self.switches = 0
         self.evaluate()
 
@@ -259,8 +260,7 @@ class FullCar:
     def evaluate(self):
         """Compute the outputs from the current state and the current inputs."""
         inp = self.inputs
-        self._outputs([inp[4 + 2 * i] for i in range(4)], [inp[5 + 2 * i] for i in range(4)],
-                      inp[:4])
+        self._outputs(_READ_Z_R(inp), _READ_DZ_R(inp), _READ_F(inp))
 
     def _outputs(self, z_r, dz_r, F):
         y = self.y
@@ -276,21 +276,21 @@ class FullCar:
             x = z_c + d[i] * th + e[i] * ph - y[3 + i]
             v = dz_c + d[i] * dth + e[i] * dph - y[10 + i]
             T = k_t * (z_r[i] - y[3 + i]) + c_t * (dz_r[i] - y[10 + i])
-            out[i] = x
-            out[4 + i] = v
-            out[8 + i] = T if T > -W[i] else -W[i]
+            out[_X[i]] = x
+            out[_V[i]] = v
+            out[_F_TIRE[i]] = T if T > -W[i] else -W[i]
             acc += -ks[i] * x - cs[i] * v - F[i]
-        out[12] = z_c
-        out[13] = th
-        out[14] = ph
-        out[15] = acc * self._inv_ms
+        out[_HEAVE] = z_c
+        out[_PITCH] = th
+        out[_ROLL] = ph
+        out[_A_HEAVE] = acc * self._inv_ms
 
     # --- stepping ---------------------------------------------------------------
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
         if h <= 0.0 or not math.isfinite(h):
             return f"step h = {h!r} s at t = {t:.6g} s: must be > 0"
-        (F1, F2, F3, F4, r1, dr1, r2, dr2, r3, dr3, r4, dr4) = self.inputs
+        (F1, F2, F3, F4, r1, dr1, r2, dr2, r3, dr3, r4, dr4) = _READ_STEP(self.inputs)
         y = self.y
         k_t, c_t = self._kt
         W1, W2, W3, W4 = self.W
@@ -329,6 +329,21 @@ class FullCar:
         self.t = t + h
         self._outputs(self.y[14:], (dr1, dr2, dr3, dr4), (F1, F2, F3, F4))
         return None
+
+
+# Port positions (generated from the declarations; per corner in CORNERS order).
+_IN, _OUT = FullCar.IN, FullCar.OUT
+_READ_F = itemgetter(*(int(_IN[f"F_{c}"]) for c in CORNERS))
+_READ_Z_R = itemgetter(*(int(_IN[f"z_r_{c}"]) for c in CORNERS))
+_READ_DZ_R = itemgetter(*(int(_IN[f"dz_r_{c}"]) for c in CORNERS))
+_READ_STEP = itemgetter(*(int(_IN[n]) for n in (
+    "F_fl", "F_fr", "F_rl", "F_rr", "z_r_fl", "dz_r_fl", "z_r_fr", "dz_r_fr",
+    "z_r_rl", "dz_r_rl", "z_r_rr", "dz_r_rr")))
+_X = tuple(int(_OUT[f"x_{c}"]) for c in CORNERS)
+_V = tuple(int(_OUT[f"v_{c}"]) for c in CORNERS)
+_F_TIRE = tuple(int(_OUT[f"F_tire_dyn_{c}"]) for c in CORNERS)
+_HEAVE, _PITCH, _ROLL, _A_HEAVE = (int(_OUT.heave), int(_OUT.pitch), int(_OUT.roll),
+                                   int(_OUT.a_heave))
 
 
 def preset(name, **overrides):

@@ -57,13 +57,13 @@ Presets
 """
 
 import math
+from operator import itemgetter
 
 from shockfmu.errors import ParameterError
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from shockfmu.physics.constants import G_N, LB
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
 
 from quarter_car.switched import ContactSystem, WorkLimitError
-
-G_N = 9.80665  # standard gravity [m/s^2]
 
 _GOLDEN_MS = 250.0  # [kg]
 PRESETS = {
@@ -84,20 +84,17 @@ PRESETS = {
         "c_t": 0.0,
     },
     "suv_suburban_rear": {
-        "m_s": 1115.0 * 0.45359237 - 75.0,  # 430.76 kg: rear corner curb load minus unsprung
+        "m_s": 1115.0 * LB - 75.0,  # 430.76 kg: rear corner curb load minus unsprung
         "m_u": 75.0,
-        "k_s": (1115.0 * 0.45359237 - 75.0) * (2.0 * math.pi * 1.4) ** 2,  # 33.33 kN/m, 1.4 Hz
+        "k_s": (1115.0 * LB - 75.0) * (2.0 * math.pi * 1.4) ** 2,  # 33.33 kN/m, 1.4 Hz
         "c_s": 0.0,
         "k_t": 280.0e3,
         "c_t": 0.0,
     },
 }
 
-# Output indices.
-X, V, A_S, F_TIRE, TRAVEL, Z_S, Z_U = range(7)
 
-
-class QuarterCar:
+class QuarterCar(PortedUnit):
     """Quarter-car vehicle unit; see :mod:`shockfmu.physics.unit` for the protocol.
 
     Parameters
@@ -118,10 +115,10 @@ class QuarterCar:
     Examples
     --------
     >>> car = QuarterCar(**PRESETS["golden_car"])
-    >>> car.inputs[:] = [0.0, 0.0, 100.0]   # z_r, dz_r, F: push the body down
+    >>> car.inputs[IN.F] = 100.0            # push the body down
     >>> car.step(0.0, 1e-3) is None
     True
-    >>> car.outputs[X] < 0.0                 # the absorber is compressed
+    >>> car.outputs[OUT.x] < 0.0            # the absorber is compressed
     True
     """
 
@@ -189,7 +186,7 @@ class QuarterCar:
         p = self.p
         self.t = 0.0
         # y = [z_s, z_u, dz_s, dz_u, r] (positions, rates, road; see quarter_car.switched)
-        self.y = (p["z_s0"], p["z_u0"], 0.0, 0.0, self.inputs[0])
+        self.y = (p["z_s0"], p["z_u0"], 0.0, 0.0, self.inputs[_Z_R])
         self.switches = 0
         self.evaluate()
 
@@ -217,7 +214,7 @@ class QuarterCar:
 
     def evaluate(self):
         """Compute the outputs from the current state and the current inputs."""
-        z_r, dz_r, F = self.inputs
+        z_r, dz_r, F = _READ_INPUTS(self.inputs)
         z_s, z_u, dz_s, dz_u, _ = self.y
         self._outputs(z_s, z_u, dz_s, dz_u, z_r, dz_r, F)
 
@@ -226,8 +223,15 @@ class QuarterCar:
         x = z_s - z_u
         v = dz_s - dz_u
         T = k_t * (z_r - z_u) + c_t * (dz_r - dz_u)
-        self.outputs[:] = (x, v, (-k_s * x - c_s * v - F) / m_s, T if T > -W else -W, x,
-                           z_s, z_u, dz_s)
+        o = self.outputs
+        o[_X] = x
+        o[_V] = v
+        o[_A_S] = (-k_s * x - c_s * v - F) / m_s
+        o[_F_TIRE] = T if T > -W else -W
+        o[_TRAVEL] = x
+        o[_Z_S] = z_s
+        o[_Z_U] = z_u
+        o[_DZ_S] = dz_s
 
     # --- stepping ---------------------------------------------------------------
     def _cache(self, h):
@@ -239,7 +243,7 @@ class QuarterCar:
 
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
-        z_r, dz_r, F = self.inputs
+        z_r, dz_r, F = _READ_INPUTS(self.inputs)
         z_s, z_u, dz_s, dz_u, _ = self.y
         k_t, c_t, W, h_max = self._k
         if h != self._h:
@@ -275,6 +279,14 @@ class QuarterCar:
         self.t = t + h
         self._outputs(z_s, z_u, dz_s, dz_u, r, dz_r, F)
         return None
+
+
+#: Positions of the quarter car's inputs and outputs (generated from its declarations).
+IN, OUT = QuarterCar.IN, QuarterCar.OUT
+_Z_R = int(IN.z_r)
+_READ_INPUTS = itemgetter(int(IN.z_r), int(IN.dz_r), int(IN.F))  # -> (z_r, dz_r, F), by name
+_X, _V, _A_S, _F_TIRE = int(OUT.x), int(OUT.v), int(OUT.a_s), int(OUT.F_tire_dyn)
+_TRAVEL, _Z_S, _Z_U, _DZ_S = int(OUT.travel), int(OUT.z_s), int(OUT.z_u), int(OUT.dz_s)
 
 
 def preset(name, **overrides):

@@ -52,14 +52,14 @@ import math
 import random
 
 from shockfmu.errors import DataError, ParameterError
-from shockfmu.physics.unit import Var, check_parameters
+from shockfmu.physics.constants import MPH
+from shockfmu.physics.unit import PortedUnit, Var, check_parameters
 
 N0 = 0.1  # reference spatial frequency [cycle/m]
 GD0_A = 16e-6  # Gd(n0) of class A [m^3]
 CLASSES = "ABCDEFGH"
 FLAT, ISO8608, SINE, BUMP, CSV = range(5)
 KINDS = {"flat": FLAT, "iso8608": ISO8608, "sine": SINE, "bump": BUMP, "csv": CSV}
-MPH = 0.44704  # [m/s]
 
 
 def iso_gd0(road_class):
@@ -264,7 +264,7 @@ def read_profile_csv(path, scale=1.0):
     return xs, zs
 
 
-class RoadProfile:
+class RoadProfile(PortedUnit):
     """Road unit: height and rate of the road under one tire.
 
     Parameters
@@ -307,7 +307,7 @@ class RoadProfile:
     ...                    bump_length=1.0, bump_position=1.0)
     >>> road.step(0.0, 0.15) is None      # s = 1.5 m: top of the bump
     True
-    >>> round(road.outputs[0], 12), round(road.outputs[1], 9)
+    >>> round(road.outputs[road.OUT.z_r], 12), round(road.outputs[road.OUT.dz_r], 9)
     (0.05, 0.0)
     """
 
@@ -424,12 +424,14 @@ class RoadProfile:
     # --- evaluation -------------------------------------------------------------
     def evaluate(self):
         """Set the outputs to the road at the unit's time."""
-        self.outputs[0], self.outputs[1] = self._at(self.t)
+        o = self.outputs
+        o[_Z_R], o[_DZ_R] = self._at(self.t)
 
     def step(self, t, h):
         """Advance to ``t + h``; ``None`` (the profile cannot fail)."""
         self.t = t = t + h
-        self.outputs[0], self.outputs[1] = self._at(t)
+        o = self.outputs
+        o[_Z_R], o[_DZ_R] = self._at(t)
         return None
 
     def at(self, t):
@@ -500,3 +502,6 @@ class RoadProfile:
         j = bisect.bisect_right(xs, a) - 1
         slope = (zs[j + 1] - zs[j]) / (xs[j + 1] - xs[j])
         return zs[j] + slope * (a - xs[j]), rate * slope
+
+
+_Z_R, _DZ_R = int(RoadProfile.OUT.z_r), int(RoadProfile.OUT.dz_r)

@@ -200,6 +200,23 @@ def _hold_module_globals(module_name):
         namespace.setdefault("_pythonfmu_globals_refs", []).append(namespace)
 
 
+def _fixed_ports(unit):
+    """Whether ``unit`` binds its ``inputs`` and ``outputs`` once (a setter copies in place).
+
+    The protocol of :mod:`shockfmu.physics.unit`: both are data descriptors
+    (``PortedUnit``'s properties), so a unit cannot replace the lists the slave holds.
+    """
+    for name in ("inputs", "outputs"):
+        for klass in unit.__mro__:
+            if name in vars(klass):
+                if not hasattr(type(vars(klass)[name]), "__set__"):
+                    return False
+                break
+        else:
+            return False
+    return True
+
+
 class UnitSlave(Fmi2Slave):
     """pythonfmu slave of the unit class ``UNIT`` (set by the generated subclass).
 
@@ -429,11 +446,16 @@ class UnitSlave(Fmi2Slave):
             return f"{self._name}: {exc}"
         except Exception as exc:
             return f"{self._name}: cannot be built with these parameters: {type(exc).__name__}: {exc}"
-        core.inputs[:] = self._inputs  # keep the inputs set so far
+        if not _fixed_ports(type(core)):
+            return (f"{self._name}: the unit's inputs and outputs must be fixed lists "
+                    "(derive the unit from shockfmu.physics.unit.PortedUnit)")
+        core.inputs = self._inputs  # keep the inputs set so far (copied into the core's list)
         self._attach(core)
         return None
 
     def _attach(self, core):
+        # The core's port lists are bound once for its life (PortedUnit), so the hot-path
+        # tables may hold them: every write of the core is seen, none can be missed.
         self._core = core
         self._inputs = core.inputs
         self._outputs = core.outputs
@@ -494,8 +516,6 @@ class UnitSlave(Fmi2Slave):
             pending = getattr(core, "warnings", None)  # e.g. generator ratings exceeded
             while pending:
                 self.log(pending.pop(0), Fmi2Status.warning)
-            if core.outputs is not self._outputs or core.inputs is not self._inputs:
-                self._attach(core)  # the core replaced a list instead of updating it
             return True
         self.log(msg, status)
         return False
@@ -545,8 +565,6 @@ class UnitSlave(Fmi2Slave):
                     raise ValueError(msg)
             if state["core"] is not None:
                 self._core.set_state(_copy(state["core"]))
-                if self._core.outputs is not self._outputs or self._core.inputs is not self._inputs:
-                    self._attach(self._core)
             self._inputs[:] = state["inputs"]
             self._outputs[:] = state["outputs"]
             self._initialized = state["initialized"]

@@ -49,11 +49,18 @@ import math
 from shockfmu.errors import ParameterError
 from shockfmu.physics.dahl import dahl_step
 from shockfmu.physics.friction import stribeck
-from shockfmu.physics.ports import ABSORBER_OUTPUTS, external_resistance
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from shockfmu.physics.ports import (ABSORBER_IN, ABSORBER_OUT, ABSORBER_OUTPUTS,
+                                    external_resistance)
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
 
-# Output indices (order of ABSORBER_OUTPUTS).
-F_, P_LOAD, V_GEN, I_GEN, OMEGA, E_HARV, E_MECH, E_LOSS = range(8)
+# Port positions of the hot path as plain ints (generated from the port contract).
+_X, _V = int(ABSORBER_IN.x), int(ABSORBER_IN.v)
+_R_LOAD, _R_JOUNCE, _R_REBOUND = (int(ABSORBER_IN.R_load), int(ABSORBER_IN.R_jounce),
+                                  int(ABSORBER_IN.R_rebound))
+_F, _P_LOAD, _V_GEN, _I_GEN = (int(ABSORBER_OUT.F), int(ABSORBER_OUT.P_load),
+                               int(ABSORBER_OUT.V_gen), int(ABSORBER_OUT.I_gen))
+_OMEGA, _E_HARV, _E_MECH, _E_LOSS = (int(ABSORBER_OUT.omega_gen), int(ABSORBER_OUT.E_harvested),
+                                     int(ABSORBER_OUT.E_mech), int(ABSORBER_OUT.E_loss))
 
 
 def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.1):
@@ -76,7 +83,7 @@ def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.
     )
 
 
-class AbsorberBase:
+class AbsorberBase(PortedUnit):
     """Base of all absorber cores; see :mod:`shockfmu.physics.unit` for the protocol.
 
     Subclasses define ``NAME``, ``DESCRIPTION``, ``PARAMETERS``, ``INPUTS`` and
@@ -180,7 +187,7 @@ class AbsorberBase:
         msg = check_inputs(self.INPUTS, self.inputs, t)
         if msg:
             return msg
-        x = self.inputs[0]
+        x = self.inputs[_X]
         if abs(x) > self.p["x_max"]:
             return (f"x = {x:g} m at t = {t:.6g} s: outside the travel of the absorber "
                     f"(|x| <= x_max = {self.p['x_max']:g} m)")
@@ -226,10 +233,10 @@ class AbsorberBase:
         --------
         >>> from shockfmu.physics.viscous import ViscousAbsorber
         >>> a = ViscousAbsorber(m_rack=2.0)
-        >>> a.inputs[1] = 0.1
+        >>> a.inputs[a.IN.v] = 0.1
         >>> a.evaluate(); a.step(0.0, 0.01)
-        >>> a.inputs[1] = 0.2  # the next step's input: F is that step's mean force
-        >>> a.evaluate(); F = a.outputs[0]
+        >>> a.inputs[a.IN.v] = 0.2  # the next step's input: F is that step's mean force
+        >>> a.evaluate(); F = a.outputs[a.OUT.F]
         >>> round(F, 9)  # c v + m (v - v_prev) / h = 5000 * 0.2 + 2 * 0.1 / 0.01
         1020.0
         >>> E0 = a.s["E_mech"]; a.step(0.01, 0.01)
@@ -237,8 +244,8 @@ class AbsorberBase:
         True
         """
         inp = self.inputs
-        v = inp[1]
-        R = external_resistance(v, inp[2], inp[3], inp[4])
+        v = inp[_V]
+        R = external_resistance(v, inp[_R_LOAD], inp[_R_JOUNCE], inp[_R_REBOUND])
         f_fric = stribeck(v, *self._friction)
         s = self.s
         h = s["h_prev"]
@@ -267,9 +274,15 @@ class AbsorberBase:
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
             F, e_term = self._delayed(s["t"], F, e_term)
-        # In place (the FMU layer holds the list); the order of ABSORBER_OUTPUTS.
-        self.outputs[F_:E_LOSS + 1] = (F, P_load, e_term, i, omega,
-                                       s["E_harv"], s["E_mech"], s["E_loss"])
+        o = self.outputs
+        o[_F] = F
+        o[_P_LOAD] = P_load
+        o[_V_GEN] = e_term
+        o[_I_GEN] = i
+        o[_OMEGA] = omega
+        o[_E_HARV] = s["E_harv"]
+        o[_E_MECH] = s["E_mech"]
+        o[_E_LOSS] = s["E_loss"]
 
     def _delayed(self, t, F, V):
         """Force and voltage as seen ``t_delay`` ago (linear interpolation in the history)."""
@@ -349,8 +362,8 @@ class AbsorberBase:
         docstring for the force port).
         """
         inp = self.inputs
-        v = inp[1]
-        R = external_resistance(v, inp[2], inp[3], inp[4])
+        v = inp[_V]
+        R = external_resistance(v, inp[_R_LOAD], inp[_R_JOUNCE], inp[_R_REBOUND])
         f_fric = stribeck(v, *self._friction)
         trial = self._trial
         self._trial = None

@@ -9,16 +9,52 @@
   ``c_sky dz_s`` where a passive damper can give it (``dz_s v > 0``), and sets
   the load resistance that gives that damping,
   ``c(R) = k_g / (R_internal + R) + c_0`` (ch. 2 eq. 10 with
-  ``k_g = k_h^2 k_t k_e / (r^2 eta)``), within ``[R_min, R_max]``. The default
-  ``k_g = n^2 k_t k_e / eta = 6.918e5 N s ohm/m`` is that of the default MMR
-  absorber (``n = 4875 rad/m``) while its clutch is engaged.
+  ``k_g = k_h^2 k_t k_e / (r^2 eta)``), within ``[R_min, R_max]``. The
+  defaults are derived from those of the default MMR absorber
+  (:func:`mmr_skyhook_defaults`): ``k_g = n^2 k_t k_e / eta`` (``n = 4875
+  rad/m``, 6.918e5 N s ohm/m) while its clutch is engaged, its
+  ``R_internal = 6.6 ohm`` and its casing damping ``k_v`` as ``c_0``.
 """
 
 from shockfmu.errors import ParameterError
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from shockfmu.physics.mmr import MMRAbsorber
+from shockfmu.physics.transmission import generator_damping_at_input, rack_pinion_ratio
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
 
 
-class _StatelessUnit:
+def mmr_skyhook_defaults(parameters=None):
+    """Skyhook constants of an MMR absorber: ``k_g``, ``c_0`` and ``R_internal``.
+
+    Parameters
+    ----------
+    parameters : dict or None
+        Parameters of :class:`~shockfmu.physics.mmr.MMRAbsorber` (missing ones
+        take its defaults).
+
+    Returns
+    -------
+    dict
+        ``k_g`` [N s ohm/m], the generator constant ``n^2 k_t k_e / eta`` with
+        ``c = k_g / (R_internal + R)`` while the clutch is engaged; ``c_0``
+        [N s/m], the casing damping ``k_v`` (what is left with the circuit
+        open); ``R_internal`` [ohm].
+
+    Examples
+    --------
+    >>> d = mmr_skyhook_defaults()
+    >>> round(d["k_g"], -2), d["c_0"], d["R_internal"]
+    (691800.0, 100.0, 6.6)
+    """
+    p = check_parameters(MMRAbsorber.PARAMETERS, dict(parameters or {}))
+    n = rack_pinion_ratio(p["k_h"], p["k_b"], p["r_pinion"])
+    return {"k_g": generator_damping_at_input(n, p["k_t"], p["k_e"], p["eta"], 1.0),
+            "c_0": p["k_v"], "R_internal": p["R_internal"]}
+
+
+_MMR = mmr_skyhook_defaults()
+
+
+class _StatelessUnit(PortedUnit):
     """Units whose outputs are functions of inputs and parameters only."""
 
     INPUTS = ()
@@ -68,7 +104,7 @@ class ConstantLoad(_StatelessUnit):
 
     def evaluate(self):
         """``R_load = R``."""
-        self.outputs[0] = self.p["R"]
+        self.outputs[_CONSTANT_R] = self.p["R"]
 
 
 class AsymmetricLoad(_StatelessUnit):
@@ -93,8 +129,9 @@ class AsymmetricLoad(_StatelessUnit):
 
     def evaluate(self):
         """The two branch resistances."""
-        self.outputs[0] = self.p["R_1"]
-        self.outputs[1] = self.p["R_2"]
+        o = self.outputs
+        o[_JOUNCE] = self.p["R_1"]
+        o[_REBOUND] = self.p["R_2"]
 
 
 class SkyhookController(_StatelessUnit):
@@ -105,10 +142,11 @@ class SkyhookController(_StatelessUnit):
     PARAMETERS = (
         Var("c_sky", "N.s/m", "Skyhook damping coefficient", 3000.0, min=0.0),
         Var("k_g", "N.s.ohm/m", "Generator constant of the absorber: c = k_g/(R_internal+R) + c_0",
-            6.918e5, min=0.0, strict_min=True),
-        Var("c_0", "N.s/m", "Damping of the absorber with the circuit open", 100.0, min=0.0),
-        Var("R_internal", "ohm", "Internal resistance of the absorber's generator", 6.6,
+            _MMR["k_g"], min=0.0, strict_min=True),
+        Var("c_0", "N.s/m", "Damping of the absorber with the circuit open", _MMR["c_0"],
             min=0.0),
+        Var("R_internal", "ohm", "Internal resistance of the absorber's generator",
+            _MMR["R_internal"], min=0.0),
         Var("R_min", "ohm", "Smallest load the circuit can set", 1.0, min=0.0, strict_min=True),
         Var("R_max", "ohm", "Largest load the circuit can set", 1000.0, min=0.0,
             strict_min=True),
@@ -134,8 +172,16 @@ class SkyhookController(_StatelessUnit):
 
     def evaluate(self):
         """Skyhook law: ``c = c_sky dz_s / v`` when ``dz_s v > 0``, else the softest setting."""
-        dz_s, v = self.inputs
+        inp = self.inputs
+        dz_s, v = inp[_SKY_DZ_S], inp[_SKY_V]
         if dz_s * v > 0.0:
-            self.outputs[0] = self.resistance_for(self.p["c_sky"] * dz_s / v)
+            self.outputs[_SKY_R] = self.resistance_for(self.p["c_sky"] * dz_s / v)
         else:
-            self.outputs[0] = self.p["R_max"]
+            self.outputs[_SKY_R] = self.p["R_max"]
+
+
+# Port positions of the hot path (generated from the declarations above).
+_CONSTANT_R = int(ConstantLoad.OUT.R_load)
+_JOUNCE, _REBOUND = int(AsymmetricLoad.OUT.R_jounce), int(AsymmetricLoad.OUT.R_rebound)
+_SKY_DZ_S, _SKY_V = int(SkyhookController.IN.dz_s), int(SkyhookController.IN.v)
+_SKY_R = int(SkyhookController.OUT.R_load)

@@ -48,11 +48,11 @@ from shockfmu.errors import ParameterError
 from shockfmu.physics.absorber import AbsorberBase, housing_parameters
 from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone, INCH
 from shockfmu.physics.generator import K_E_150W
-from shockfmu.physics.ports import ABSORBER_OUTPUTS, absorber_inputs
+from shockfmu.physics.ports import ABSORBER_OUT, ABSORBER_OUTPUTS, absorber_inputs
 from shockfmu.physics.pwlinear import (PropagatorCache, apply, midpoint_propagator,
                                        midpoint_propagator2)
 from shockfmu.physics.rack_pinion import generator_parameters
-from shockfmu.physics.unit import Var
+from shockfmu.physics.unit import Var, port_index
 
 CLUTCH_PARAMETERS = (
     Var("f_10", "N", "Coulomb friction of the rotating side, at the input (clutch drop)", 5.0,
@@ -154,6 +154,8 @@ RATING_OUTPUTS = ABSORBER_OUTPUTS + (
     Var("n_over_rating", "1", "Number of excursions beyond the rated speed, voltage or current "
         "so far (each one also logged as a warning)", min=0.0),
 )
+#: Positions of the rectifiers' outputs (generated from :data:`RATING_OUTPUTS`).
+RATING_OUT = port_index(RATING_OUTPUTS, "RatingOut")
 
 
 class _RectifierBase(AbsorberBase):
@@ -176,7 +178,7 @@ class _RectifierBase(AbsorberBase):
 
     def _check_ratings(self, t):
         p, s, o = self.p, self.s, self.outputs
-        omega, i = o[4], abs(o[3])
+        omega, i = o[ABSORBER_OUT.omega_gen], abs(o[ABSORBER_OUT.I_gen])
         emf = p["k_e"] * omega
         over = []
         if p["omega_rated"] > 0.0 and omega > p["omega_rated"]:
@@ -192,7 +194,7 @@ class _RectifierBase(AbsorberBase):
             self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
                                  + "; ".join(over) + f" (excursion {s['n_over_rating']})")
         s["over_rating"] = bool(over)
-        o[len(ABSORBER_OUTPUTS)] = float(s.get("n_over_rating", 0))
+        o[RATING_OUT.n_over_rating] = float(s.get("n_over_rating", 0))
 
     def _ratio_and_mass(self):
         raise NotImplementedError

@@ -11,9 +11,14 @@
 
 Outputs that depend directly on inputs (feed-through) name them in
 ``depends_on`` so that the modelDescription declares the dependency.
+
+The positions of the ports are generated from these declarations
+(:func:`~shockfmu.physics.unit.port_index`): :data:`ABSORBER_IN` and
+:data:`ABSORBER_OUT` here, ``U.IN`` / ``U.OUT`` on every unit class. Code
+names a port by them (``core.inputs[ABSORBER_IN.v]``), never by a number.
 """
 
-from shockfmu.physics.unit import Var
+from shockfmu.physics.unit import Var, port_index
 
 DIRECT = ("x", "v", "R_load", "R_jounce", "R_rebound")
 
@@ -48,6 +53,11 @@ ABSORBER_OUTPUTS = (
     Var("E_loss", "J", "Cumulative energy dissipated inside the absorber "
         "(friction, gears, copper, contact)"),
 )
+
+#: Positions of the absorber inputs (generated from :func:`absorber_inputs`).
+ABSORBER_IN = port_index(absorber_inputs(0.0), "AbsorberIn")
+#: Positions of the absorber outputs (generated from :data:`ABSORBER_OUTPUTS`).
+ABSORBER_OUT = port_index(ABSORBER_OUTPUTS, "AbsorberOut")
 
 
 def external_resistance(v, R_load, R_jounce, R_rebound):

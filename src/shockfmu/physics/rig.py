@@ -18,7 +18,7 @@ import csv
 import math
 
 from shockfmu.errors import ParameterError
-from shockfmu.physics.unit import Var, check_parameters
+from shockfmu.physics.unit import PortedUnit, Var, check_parameters
 
 WAVEFORMS = {0: "sine", 1: "chirp", 2: "multisine", 3: "csv"}
 
@@ -67,7 +67,7 @@ def read_profile_csv(path, column="displacement"):
     return ts, xs
 
 
-class BenchRig:
+class BenchRig(PortedUnit):
     """Unit: imposed displacement of a bench test (see module docstring)."""
 
     NAME = "bench_rig"
@@ -162,7 +162,8 @@ class BenchRig:
 
     def evaluate(self):
         """Outputs at the current time."""
-        self.outputs[0], self.outputs[1] = self.motion(self.t)
+        o = self.outputs
+        o[_X], o[_V] = self.motion(self.t)
 
     def check_inputs(self, t):
         """No inputs: always admissible."""
@@ -182,3 +183,6 @@ class BenchRig:
         """Restore the time."""
         self.t = state["t"]
         self.evaluate()
+
+
+_X, _V = int(BenchRig.OUT.x), int(BenchRig.OUT.v)

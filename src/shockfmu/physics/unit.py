@@ -22,9 +22,15 @@ Protocol of a unit class ``U``:
     builds the core; raises :class:`~shockfmu.errors.ParameterError` naming
     the parameter and value when a value is inadmissible.
 ``u.inputs`` / ``u.outputs``
-    plain lists of floats in declaration order; the FMU layer reads and writes
-    them directly (no copies on the hot path), so a unit changes them in place
-    and never replaces the lists.
+    lists of floats in declaration order, owned by the unit for its whole
+    life: a unit derives from :class:`PortedUnit`, whose ``inputs`` and
+    ``outputs`` are bound once and can never be rebound (assigning to them
+    copies the values into the same list). So the FMU layer holds the lists
+    themselves (no copies, no look-up on the hot path) without any check.
+``U.IN`` / ``U.OUT``
+    named positions of the ports, generated from ``INPUTS`` and ``OUTPUTS``
+    by :func:`port_index` (``u.outputs[U.OUT.F]``), so an index can never go
+    stale when a declaration changes.
 ``u.evaluate()``
     recompute ``u.outputs`` from the state and the current inputs (the FMU
     layer calls it when an input that an output depends on was set, so a
@@ -41,12 +47,15 @@ Protocol of a unit class ``U``:
     exactly, so a master can roll back a step.
 """
 
+import enum
+import functools
 import math
-
-INF = math.inf
 from dataclasses import dataclass
+from operator import attrgetter
 
 from shockfmu.errors import ParameterError
+
+INF = math.inf
 
 
 @dataclass(frozen=True)
@@ -182,3 +191,110 @@ def check_inputs(spec, values, t):
         return var.check(v, f" at t = {t:.6g} s") or (
             f"{var.name} = {v!r} at t = {t:.6g} s: inadmissible")
     return None
+
+
+@functools.lru_cache(maxsize=None)
+def _index_enum(name, names):
+    return enum.IntEnum(name, [(n, k) for k, n in enumerate(names)])
+
+
+def port_index(variables, name="Ports"):
+    """Named positions of a tuple of :class:`Var`: the one source of port indices.
+
+    Parameters
+    ----------
+    variables : tuple of Var
+        A unit's ``INPUTS`` or ``OUTPUTS`` (or any declaration tuple).
+    name : str
+        Name of the generated class (shown in its ``repr``).
+
+    Returns
+    -------
+    enum.IntEnum
+        One member per variable, valued its position: ``IX.F == 0``,
+        ``IX["F"] == 0``, ``list(IX)`` in declaration order. Equal
+        declarations give the same class.
+
+    Raises
+    ------
+    ParameterError
+        When a name is declared twice.
+
+    Examples
+    --------
+    >>> IX = port_index((Var("x", "m", "extension"), Var("v", "m/s", "rate")), "AbsorberIn")
+    >>> IX.v, IX["x"], [m.name for m in IX]
+    (<AbsorberIn.v: 1>, <AbsorberIn.x: 0>, ['x', 'v'])
+    >>> [0.0, 0.25][IX.v]
+    0.25
+    """
+    names = tuple(v.name for v in variables)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ParameterError(f"{name}: port names declared twice: {twice}")
+    return _index_enum(name, names)
+
+
+class _PortNames:
+    """Class attribute ``IN``/``OUT``: :func:`port_index` of the class's own declaration."""
+
+    def __init__(self, declaration, suffix):
+        self.declaration = declaration
+        self.suffix = suffix
+        self._cache = {}  # class -> (its declaration tuple, the generated index)
+
+    def __get__(self, obj, cls):
+        decl = getattr(cls, self.declaration)
+        hit = self._cache.get(cls)
+        if hit is None or hit[0] is not decl:  # a new declaration: generate again
+            hit = self._cache[cls] = (decl, port_index(decl, cls.__name__ + self.suffix))
+        return hit[1]
+
+
+def _fixed_list(slot, what):
+    """A property whose list is bound once; assigning copies into it (same length)."""
+
+    def assign(self, values):
+        current = self.__dict__.get(slot)
+        values = list(values)
+        if current is None:
+            self.__dict__[slot] = values
+        elif len(values) != len(current):
+            raise ParameterError(f"{type(self).__name__}.{what}: {len(values)} values for "
+                                 f"{len(current)} ports")
+        else:
+            current[:] = values
+
+    return property(attrgetter(slot), assign,
+                    doc=f"The unit's {what} in declaration order (one list for its life).")
+
+
+class PortedUnit:
+    """Base of every unit: fixed port lists and generated port indices.
+
+    ``inputs`` and ``outputs`` are created by the first assignment (in the
+    unit's ``__init__``) and never rebound: a later ``u.inputs = values``
+    copies ``values`` into the same list (and refuses another length). A
+    host may therefore keep the lists themselves. ``IN`` and ``OUT`` are the
+    :func:`port_index` of the class's ``INPUTS`` and ``OUTPUTS``.
+
+    Examples
+    --------
+    >>> class Gain(PortedUnit):
+    ...     INPUTS = (Var("u", "1", "input"),)
+    ...     OUTPUTS = (Var("y", "1", "output"),)
+    ...     def __init__(self):
+    ...         self.inputs = [0.0]
+    ...         self.outputs = [0.0]
+    >>> g = Gain(); held = g.outputs
+    >>> g.outputs = [2.0]
+    >>> held is g.outputs, held[Gain.OUT.y]
+    (True, 2.0)
+    """
+
+    INPUTS = ()
+    OUTPUTS = ()
+    IN = _PortNames("INPUTS", "In")
+    OUT = _PortNames("OUTPUTS", "Out")
+    inputs = _fixed_list("_port_inputs", "inputs")
+    outputs = _fixed_list("_port_outputs", "outputs")

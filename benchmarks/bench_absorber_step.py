@@ -34,12 +34,12 @@ def motion(f, X, h, n):
 def time_core(name, params, f, X, R, h, n):
     core = registry.make(name.split(" ")[0], **params)
     xs, vs = motion(f, X, h, n)
-    core.inputs[2] = R
+    core.inputs[core.IN.R_load] = R
     inp = core.inputs
     t0 = time.perf_counter()
     for k in range(n):
-        inp[0] = xs[k]
-        inp[1] = vs[k]
+        inp[core.IN.x] = xs[k]
+        inp[core.IN.v] = vs[k]
         core.check_inputs(k * h)
         core.step(k * h, h)
     return (time.perf_counter() - t0) / n

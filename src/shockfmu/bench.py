@@ -142,20 +142,22 @@ def _run_core(variant, parameters, x, v, R_load, step):
     from shockfmu.physics import registry
 
     core = registry.make(variant, **parameters)
-    core.inputs[2] = R_load
+    IN, OUT = core.IN, core.OUT
+    inp = core.inputs
+    inp[IN.R_load] = R_load
     cols = {k: np.empty(len(x)) for k in OUTPUTS}
-    keys = list(OUTPUTS)
+    read = [(cols[name], OUT[name]) for name in OUTPUTS]
     for k in range(len(x)):
-        core.inputs[0] = x[k]
-        core.inputs[1] = v[k]
+        inp[IN.x] = x[k]
+        inp[IN.v] = v[k]
         core.evaluate()
         o = core.outputs
-        for j, name in enumerate(keys):
-            cols[name][k] = o[j]
+        for col, j in read:
+            col[k] = o[j]
         msg = core.step(k * step, step)
         if msg:
             raise ParameterError(msg)
-    return cols, (core.outputs[keys.index("E_mech")], core.outputs[keys.index("E_harvested")])
+    return cols, (core.outputs[OUT.E_mech], core.outputs[OUT.E_harvested])
 
 
 def _figures(res, parameters, variant, step, E_end):

@@ -38,9 +38,9 @@ def core_reference(name, inputs):
     out = {k: [] for k in OUTS}
     idx = [v.name for v in core.OUTPUTS]
     for k in range(N):
-        core.inputs[0] = inputs["x"][k]
-        core.inputs[1] = inputs["v"][k]
-        core.inputs[2] = inputs["R_load"][k]
+        core.inputs[core.IN.x] = inputs["x"][k]
+        core.inputs[core.IN.v] = inputs["v"][k]
+        core.inputs[core.IN.R_load] = inputs["R_load"][k]
         assert core.step(k * STEP, STEP) is None
         for name_ in OUTS:
             out[name_].append(core.outputs[idx.index(name_)])

@@ -64,12 +64,13 @@ def by_hand(variant, params, inputs, rec):
     core = registry.make(variant, **params)
     names = [o.name for o in core.OUTPUTS]
     iF = names.index("F")
-    core.inputs[2:5] = [inputs["R_load"], inputs["R_jounce"], inputs["R_rebound"]]
-    core.inputs[0], core.inputs[1] = float(rec.x[0]), float(rec.v[0])
+    for name in ("R_load", "R_jounce", "R_rebound"):
+        core.inputs[core.IN[name]] = inputs[name]
+    core.inputs[core.IN.x], core.inputs[core.IN.v] = float(rec.x[0]), float(rec.v[0])
     core.evaluate()
     F = [core.outputs[iF]]
     for k in range(len(rec) - 1):
-        core.inputs[0], core.inputs[1] = float(rec.x[k + 1]), float(rec.v[k + 1])
+        core.inputs[core.IN.x], core.inputs[core.IN.v] = float(rec.x[k + 1]), float(rec.v[k + 1])
         assert core.step(float(rec.t[k]), float(rec.t[k + 1] - rec.t[k])) is None
         F.append(core.outputs[iF])
     return np.asarray(F)

@@ -83,7 +83,7 @@ def monolithic(ABS):
 def _road_at(road, t):
     road.t = t
     road.evaluate()
-    return road.outputs[0], road.outputs[1]
+    return road.outputs[road.OUT.z_r], road.outputs[road.OUT.dz_r]
 
 
 def cosim(ABS, coupling, step=1e-3):

@@ -56,14 +56,14 @@ def drive(core, motion, h, T, R, read="before"):
     for k in range(int(round(T / h))):
         t = k * h
         x, v = motion(t)
-        core.inputs[0], core.inputs[1], core.inputs[2] = x, v, R
+        core.inputs[core.IN.x], core.inputs[core.IN.v], core.inputs[core.IN.R_load] = x, v, R
         core.evaluate()
         if read == "before":
-            W += core.outputs[0] * v * h
+            W += core.outputs[core.OUT.F] * v * h
         msg = core.step(t, h)
         assert msg is None, msg
         if read == "after":
-            W += core.outputs[0] * v * h
+            W += core.outputs[core.OUT.F] * v * h
     return W, core.energy_ledger()
 
 
@@ -140,9 +140,9 @@ def test_step_changes_keep_the_ledger_closed():
     while t < 0.7:
         h = float(rng.choice([2e-5, 1e-4, 3e-4]))
         x, v = motion(t)
-        core.inputs[0], core.inputs[1], core.inputs[2] = x, v, 23.4
+        core.inputs[core.IN.x], core.inputs[core.IN.v], core.inputs[core.IN.R_load] = x, v, 23.4
         core.evaluate()
-        W += core.outputs[0] * v * h
+        W += core.outputs[core.OUT.F] * v * h
         assert core.step(t, h) is None
         t += h
     L = core.energy_ledger()
@@ -161,16 +161,16 @@ def test_engaged_clutch_force_one_step_after_a_velocity_jump(cls, direction):
     R, h, u0, u1 = 23.4, 1e-3, 0.05, 0.08
     core = cls(F_c=0.0, F_s=0.0, k_v=0.0)
     p = core.p
-    core.inputs[1], core.inputs[2] = direction * u0, R
+    core.inputs[core.IN.v], core.inputs[core.IN.R_load] = direction * u0, R
     for k in range(5):  # engaged at u0: the rotating side is at u0
         core.evaluate()
         assert core.step(k * h, h) is None
     assert core.s["v_s"] == pytest.approx(u0, rel=1e-12)
-    core.inputs[1] = direction * u1
+    core.inputs[core.IN.v] = direction * u1
     core.evaluate()
-    F_before = core.outputs[0]
+    F_before = core.outputs[core.OUT.F]
     assert core.step(5 * h, h) is None
-    F_after = core.outputs[0]
+    F_after = core.outputs[core.OUT.F]
     c_g = core.c_g(p["R_internal"] + R)
     a = (u1 - u0) / h
     m_rack = p["m_rack"]
@@ -187,14 +187,14 @@ def test_overrunning_clutch_transmits_nothing(cls):
     # force is zero (only the housing's inertia of the stop remains in that step).
     core = cls(F_c=0.0, F_s=0.0, k_v=0.0, m_rack=0.0)
     h = 1e-3
-    core.inputs[1], core.inputs[2] = 0.05, 23.4
+    core.inputs[core.IN.v], core.inputs[core.IN.R_load] = 0.05, 23.4
     for k in range(5):
         core.evaluate()
         core.step(k * h, h)
-    core.inputs[1] = 0.01  # slower than the rotating side: it overruns the whole step
+    core.inputs[core.IN.v] = 0.01  # slower than the rotating side: it overruns the whole step
     core.evaluate()
     assert core.step(5 * h, h) is None
-    assert core.outputs[0] == 0.0
+    assert core.outputs[core.OUT.F] == 0.0
     assert core.s["v_s"] > 0.01
 
 
@@ -202,7 +202,7 @@ def test_overrunning_clutch_transmits_nothing(cls):
 
 def engagement_forces(cls, K_c, h=2e-5, T=2.0 / 3.0):
     """Force after each step, 3 Hz +-5 mm, with a critically damped clutch of stiffness K_c."""
-    m_s = cls()._ratio_and_mass()[1]
+    m_s = cls().m_s
     params = {} if K_c is None else {"K_c": K_c, "C_c": 2.0 * math.sqrt(K_c * m_s),
                                      "h_max": h}
     core = cls(**params)
@@ -210,10 +210,10 @@ def engagement_forces(cls, K_c, h=2e-5, T=2.0 / 3.0):
     F = []
     for k in range(int(round(T / h))):
         x, v = motion(k * h)
-        core.inputs[0], core.inputs[1], core.inputs[2] = x, v, 23.4
+        core.inputs[core.IN.x], core.inputs[core.IN.v], core.inputs[core.IN.R_load] = x, v, 23.4
         core.evaluate()
         assert core.step(k * h, h) is None
-        F.append(core.outputs[0])
+        F.append(core.outputs[core.OUT.F])
     return np.array(F)
 
 
@@ -244,7 +244,8 @@ def test_ledger_closes_with_stored_energy_a_tenth_of_the_work():
     for k in range(2020):
         t = k * h
         v = 0.2 if t < 0.2 else 0.0
-        core.inputs[0], core.inputs[1], core.inputs[2] = 0.2 * min(t, 0.2), v, 500.0
+        inp = core.inputs
+        inp[core.IN.x], inp[core.IN.v], inp[core.IN.R_load] = 0.2 * min(t, 0.2), v, 500.0
         core.evaluate()
         assert core.step(t, h) is None
     L = core.energy_ledger()

@@ -27,16 +27,16 @@ def drive_sine(core, f, X, h, cycles, R=None, record=False):
     """Step ``core`` through ``cycles`` of x = X sin(w t); return the samples."""
     w = 2.0 * math.pi * f
     if R is not None:
-        core.inputs[2] = R
+        core.inputs[core.IN.R_load] = R
     n = int(round(cycles / f / h))
     rows = []
     for k in range(n):
         t = k * h
-        core.inputs[0] = X * math.sin(w * t)
-        core.inputs[1] = X * w * math.cos(w * t)
+        core.inputs[core.IN.x] = X * math.sin(w * t)
+        core.inputs[core.IN.v] = X * w * math.cos(w * t)
         core.evaluate()
         if record:
-            rows.append((t, core.inputs[0], core.inputs[1], core.outputs[0], core.outputs[4]))
+            rows.append((t, core.inputs[core.IN.x], core.inputs[core.IN.v], core.outputs[core.OUT.F], core.outputs[core.OUT.omega_gen]))
         assert core.step(t, h) is None
     return rows
 
@@ -60,10 +60,10 @@ def test_equivalent_damping_matches_thesis_eq10(R_load):
     expected = p["k_h"] ** 2 * p["k_t"] * p["k_e"] / (p["r_pinion"] ** 2 * p["eta"] * R) + k_v
     assert transmission.equivalent_damping(p["k_h"], p["k_t"], p["k_e"], p["r_pinion"],
                                            p["eta"], R, k_v) == pytest.approx(expected, rel=1e-12)
-    core.inputs[2] = R_load
-    core.inputs[1] = 0.1
+    core.inputs[core.IN.R_load] = R_load
+    core.inputs[core.IN.v] = 0.1
     core.evaluate()
-    assert core.outputs[0] == pytest.approx(expected * 0.1, rel=1e-9)
+    assert core.outputs[core.OUT.F] == pytest.approx(expected * 0.1, rel=1e-9)
 
 
 def test_generator_damping_c_m():
@@ -71,9 +71,9 @@ def test_generator_damping_c_m():
     c_m = generator.generator_damping(0.055, 0.07, 1.8)
     assert c_m == pytest.approx(0.055 * 0.07 / 1.8, rel=1e-12)
     core = RackPinionAbsorber(**RIGID, **NO_FRICTION, L=0.0, m_rack=0.0, J_G=0.0, J_m=0.0)
-    core.inputs[1] = -0.05
+    core.inputs[core.IN.v] = -0.05
     core.evaluate()
-    assert core.outputs[0] == pytest.approx(c_m * 81.0 / (0.0075 ** 2 * 0.85) * -0.05, rel=1e-9)
+    assert core.outputs[core.OUT.F] == pytest.approx(c_m * 81.0 / (0.0075 ** 2 * 0.85) * -0.05, rel=1e-9)
 
 
 def test_virtual_stiffness_of_a_sine_test():
@@ -216,7 +216,7 @@ def test_bad_parameter_names_variable_and_value(name, value):
 @pytest.mark.parametrize("R", [-2.0, 0.0, float("nan")], ids=["negative", "zero", "nan"])
 def test_bad_input_names_variable_and_value(R):
     core = MMRAbsorber()
-    core.inputs[2] = R
+    core.inputs[core.IN.R_load] = R
     msg = core.check_inputs(0.314)
     assert msg and "R_load" in msg and "t = 0.314" in msg
 
@@ -225,24 +225,26 @@ def test_asymmetric_circuit_ch3():
     # Ch. 3.3.2 / Fig. 3.11: R_2 conducts in one direction, R_1 in the other, so
     # C_asym = K^2 k_e k_t / R per direction (+ the gear efficiency of eq. 10).
     core = RackPinionAbsorber(**RIGID, **NO_FRICTION, L=0.0, m_rack=0.0, J_G=0.0, J_m=0.0)
-    core.inputs[2:5] = [1.0, 10.0, 50.0]  # R_load, R_jounce, R_rebound
+    core.inputs[core.IN.R_load] = 1.0
+    core.inputs[core.IN.R_jounce] = 10.0
+    core.inputs[core.IN.R_rebound] = 50.0
     p = core.p
     for v, R in ((0.1, 50.0), (-0.1, 10.0)):
-        core.inputs[1] = v
+        core.inputs[core.IN.v] = v
         core.evaluate()
         C = transmission.equivalent_damping(9, p["k_t"], p["k_e"], p["r_pinion"], p["eta"],
                                             p["R_internal"] + R)
-        assert core.outputs[0] == pytest.approx(C * v, rel=1e-9)
+        assert core.outputs[core.OUT.F] == pytest.approx(C * v, rel=1e-9)
 
 
 def test_state_roundtrip_is_exact():
     core = RackPinionAbsorber()
     drive_sine(core, 0.25, 0.05, 1e-3, 0.3)
     s = core.get_state()
-    core.inputs[1] = 0.07
+    core.inputs[core.IN.v] = 0.07
     core.step(1.2, 1e-3)
     out1 = list(core.outputs)
     core.set_state(s)
-    core.inputs[1] = 0.07
+    core.inputs[core.IN.v] = 0.07
     core.step(1.2, 1e-3)
     assert core.outputs == out1

@@ -69,9 +69,9 @@ def test_skyhook_sets_the_resistance_that_gives_the_skyhook_force():
                             R_max=1000.0)
     sky.inputs[:] = [0.2, 0.4]  # body moving up while the absorber extends: damping helps
     sky.evaluate()
-    R = sky.outputs[0]
+    R = sky.outputs[sky.OUT.R_load]
     c = k_g / (0.8 + R)
     assert c * 0.4 == pytest.approx(2000.0 * 0.2, rel=1e-12)
     sky.inputs[:] = [0.2, -0.4]  # a passive damper would push the wrong way: softest setting
     sky.evaluate()
-    assert sky.outputs[0] == 1000.0
+    assert sky.outputs[sky.OUT.R_load] == 1000.0

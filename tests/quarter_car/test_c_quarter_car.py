@@ -101,7 +101,7 @@ def drive_both(slave, car, road, steps, c, t0=0.0):
     for h in steps:
         z, dz = road.at(t)
         slave.setReal(in_vr, [z, dz, c * y_c[1]])
-        car.inputs[:] = [z, dz, c * car.outputs[1]]
+        car.inputs[:] = [z, dz, c * car.outputs[car.OUT.v]]
         slave.doStep(t, h)
         assert car.step(t, h) is None
         t += h
@@ -181,8 +181,8 @@ def test_simulate_fmu_runs_and_matches_python(fmu):
     for k in range(1000):
         car.step(k * 1e-3, 1e-3)
     assert res["time"][-1] == pytest.approx(1.0)
-    assert res["z_s"][-1] == pytest.approx(car.outputs[5], rel=RTOL)
-    assert res["x"][-1] == pytest.approx(car.outputs[0], rel=RTOL)
+    assert res["z_s"][-1] == pytest.approx(car.outputs[car.OUT.z_s], rel=RTOL)
+    assert res["x"][-1] == pytest.approx(car.outputs[car.OUT.x], rel=RTOL)
 
 
 def test_ensure_builds_once_and_rebuilds_a_stale_fmu(tmp_path):

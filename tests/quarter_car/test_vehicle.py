@@ -30,8 +30,8 @@ def run(car, road, n, h=H, damper=0.0, record=lambda car: list(car.outputs)):
     out = []
     for k in range(n):
         t = k * h
-        car.inputs[0], car.inputs[1] = road.at(t)
-        car.inputs[2] = damper * car.outputs[1]
+        car.inputs[car.IN.z_r], car.inputs[car.IN.dz_r] = road.at(t)
+        car.inputs[car.IN.F] = damper * car.outputs[car.OUT.v]
         assert car.step(t, h) is None
         out.append(record(car))
     return np.array(out)
@@ -219,13 +219,13 @@ def test_mean_damper_power_equals_the_closed_form(V, road_class, car_preset, c):
     work = 0.0
     for k in range(n_transient + n):
         t = k * H
-        inp[0], inp[1] = road.at(t)
-        F = c * out[1]
-        inp[2] = F
-        x0 = out[0]
+        inp[car.IN.z_r], inp[car.IN.dz_r] = road.at(t)
+        F = c * out[car.OUT.v]
+        inp[car.IN.F] = F
+        x0 = out[car.OUT.x]
         car.step(t, H)
         if k >= n_transient:
-            work += F * (out[0] - x0)
+            work += F * (out[car.OUT.x] - x0)
     P = work / (n * H)
     expected = math.pi ** 2 * N0 ** 2 * iso_gd0(road_class) * V * car.p["k_t"]
     assert P == pytest.approx(expected, rel=0.05)
@@ -242,7 +242,7 @@ def test_long_steps_are_split_exactly():
         car.inputs[:] = [0.002, 0.05, 120.0]
     assert a.step(0.0, 0.01) is None  # split into 10 substeps of h_max = 1 ms
     for k in range(10):
-        b.inputs[0] = 0.002 + 0.05 * k * H  # the road line a extrapolates over its long step
+        b.inputs[b.IN.z_r] = 0.002 + 0.05 * k * H  # the road line a extrapolates over its long step
         b.step(k * H, H)
     assert a.outputs == pytest.approx(b.outputs, rel=1e-9, abs=1e-12)
 
@@ -261,12 +261,12 @@ def test_state_roll_back_is_exact():
 
 def test_feed_through_outputs_follow_the_inputs():
     car = QuarterCar(**PRESETS["golden_car"])
-    a0 = car.outputs[2]
-    car.inputs[2] = 250.0
-    car.inputs[0] = 0.01
+    a0 = car.outputs[car.OUT.a_s]
+    car.inputs[car.IN.F] = 250.0
+    car.inputs[car.IN.z_r] = 0.01
     car.evaluate()
-    assert car.outputs[2] == pytest.approx(a0 - 250.0 / 250.0)  # a_s = -F / m_s more
-    assert car.outputs[3] == pytest.approx(163250.0 * 0.01)  # F_tire_dyn = k_t z_r
+    assert car.outputs[car.OUT.a_s] == pytest.approx(a0 - 250.0 / 250.0)  # a_s = -F / m_s more
+    assert car.outputs[car.OUT.F_tire_dyn] == pytest.approx(163250.0 * 0.01)  # F_tire_dyn = k_t z_r
     names = {v.name: v for v in QuarterCar.OUTPUTS}
     assert names["a_s"].depends_on == ("F",)
     assert names["x"].depends_on == () and names["v"].depends_on == ()
@@ -276,7 +276,7 @@ def test_inadmissible_values_are_named():
     with pytest.raises(ParameterError, match="m_s"):
         QuarterCar(m_s=0.0)
     car = QuarterCar()
-    car.inputs[2] = float("nan")
+    car.inputs[car.IN.F] = float("nan")
     assert "F" in car.check_inputs(0.5)
     assert car.step(0.0, -1.0) is not None
     with pytest.raises(ParameterError, match="preset"):
@@ -323,25 +323,25 @@ def test_full_car_with_symmetric_road_is_two_quarter_cars():
             fc.inputs[fc.input_index[f"z_r_{CORNERS[i]}"]] = z
             fc.inputs[fc.input_index[f"dz_r_{CORNERS[i]}"]] = dz
             fc.inputs[i] = c * fc.outputs[ix[f"v_{CORNERS[i]}"]]
-        qf.inputs[:] = [zf, dzf, c * qf.outputs[1]]
-        qr.inputs[:] = [zr, dzr, c * qr.outputs[1]]
+        qf.inputs[:] = [zf, dzf, c * qf.outputs[qf.OUT.v]]
+        qr.inputs[:] = [zr, dzr, c * qr.outputs[qr.OUT.v]]
         for unit in (fc, qf, qr):
             assert unit.step(t, H) is None
         scale = 0.03
-        assert fc.outputs[ix["x_fl"]] == pytest.approx(qf.outputs[0], abs=RTOL * scale)
-        assert fc.outputs[ix["x_fr"]] == pytest.approx(qf.outputs[0], abs=RTOL * scale)
-        assert fc.outputs[ix["x_rl"]] == pytest.approx(qr.outputs[0], abs=RTOL * scale)
-        assert fc.outputs[ix["F_tire_dyn_rr"]] == pytest.approx(qr.outputs[3],
+        assert fc.outputs[ix["x_fl"]] == pytest.approx(qf.outputs[qf.OUT.x], abs=RTOL * scale)
+        assert fc.outputs[ix["x_fr"]] == pytest.approx(qf.outputs[qf.OUT.x], abs=RTOL * scale)
+        assert fc.outputs[ix["x_rl"]] == pytest.approx(qr.outputs[qr.OUT.x], abs=RTOL * scale)
+        assert fc.outputs[ix["F_tire_dyn_rr"]] == pytest.approx(qr.outputs[qr.OUT.F_tire_dyn],
                                                                abs=RTOL * 1e4)
         assert abs(fc.outputs[ix["roll"]]) < 1e-12
-    assert qr.outputs[0] != 0.0 and qf.outputs[0] != 0.0
+    assert qr.outputs[qr.OUT.x] != 0.0 and qf.outputs[qf.OUT.x] != 0.0
 
 
 def test_full_car_antisymmetric_input_only_rolls_and_one_wheel_can_lift():
     fc = FullCar()
     ix = fc.output_index
     F = 2000.0
-    fc.inputs[0], fc.inputs[1], fc.inputs[2], fc.inputs[3] = F, -F, F, -F
+    fc.inputs[fc.IN.F_fl], fc.inputs[fc.IN.F_fr], fc.inputs[fc.IN.F_rl], fc.inputs[fc.IN.F_rr] = F, -F, F, -F
     for k in range(300):
         fc.step(k * H, H)
     assert fc.outputs[ix["roll"]] < 0.0  # pushed down on the left

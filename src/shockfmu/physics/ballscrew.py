@@ -20,9 +20,9 @@ of converting nut force to shaft torque (back-driving) is
 import math
 
 from shockfmu.errors import DesignError
+from shockfmu.physics.constants import INCH  # noqa: F401 (re-exported: m per in)
 
 LBF = 4.4482216152605  # N per lbf
-INCH = 0.0254  # m per in
 
 
 def lead_angle(lead, d_p):

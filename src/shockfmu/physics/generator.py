@@ -75,5 +75,47 @@ def back_emf_constant_from_rating(U_m, I_n, r_i, n_rpm):
     return (U_m - I_n * r_i) / (n_rpm * 2.0 * math.pi / 60.0)
 
 
+def generator_energy_split(R, R_internal, k_t, k_e, eta, int_i2, P_shaft_i):
+    """Split the generator's energy over a segment into load and losses.
+
+    Parameters
+    ----------
+    R : float
+        External load [ohm]; ``inf`` for an open circuit (no current, nothing
+        into the load).
+    R_internal : float
+        Coil resistance [ohm].
+    k_t : float
+        Torque constant [N m/A].
+    k_e : float
+        Back-EMF constant [V s/rad].
+    eta : float
+        Transmission efficiency [-].
+    int_i2 : float
+        Integral of the squared current over the segment [A^2 s].
+    P_shaft_i : float
+        Integral of ``n i v`` over the segment [A m] (``n`` the generator speed
+        per input speed, ``v`` the speed at the input of the gears).
+
+    Returns
+    -------
+    E_load : float
+        Energy into the external load ``R int i^2`` [J].
+    E_loss : float
+        Copper loss ``R_internal int i^2``, gear loss
+        ``(1/eta - 1) k_t P_shaft_i`` and the electromechanical conversion term
+        ``(k_t - k_e) P_shaft_i`` (negative when ``k_t < k_e``) [J].
+
+    Examples
+    --------
+    >>> E_load, E_loss = generator_energy_split(10.0, 1.0, 0.1, 0.1, 0.5, 2.0, 3.0)
+    >>> E_load, round(E_loss, 12)   # 10 * 2; 1 * 2 + (1/0.5 - 1) * 0.1 * 3
+    (20.0, 2.3)
+    """
+    E_gear = (1.0 / eta - 1.0) * k_t * P_shaft_i
+    E_conv = (k_t - k_e) * P_shaft_i
+    return (R * int_i2 if int_i2 else 0.0), R_internal * int_i2 + E_gear + E_conv
+
+
 #: Back-EMF constant of the 150 W motor of Table 3.1 [V s/rad].
 K_E_150W = back_emf_constant_from_rating(48.0, 1.38, 6.6, 2700.0)

@@ -46,12 +46,16 @@ import math
 
 from shockfmu.errors import ParameterError
 from shockfmu.physics.absorber import AbsorberBase, housing_parameters
-from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone, INCH
-from shockfmu.physics.generator import K_E_150W
+from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone
+from shockfmu.physics.constants import INCH
+from shockfmu.physics.generator import K_E_150W, generator_energy_split
 from shockfmu.physics.ports import ABSORBER_OUT, ABSORBER_OUTPUTS, absorber_inputs
-from shockfmu.physics.pwlinear import (PropagatorCache, apply, midpoint_propagator,
+from shockfmu.physics.pwlinear import (MAX_EVENTS, PropagatorCache, apply, midpoint_propagator,
                                        midpoint_propagator2)
 from shockfmu.physics.rack_pinion import generator_parameters
+from shockfmu.physics.transmission import (ball_screw_ratio, flywheel_mass_ball_screw,
+                                           flywheel_mass_ch4, generator_damping_at_input,
+                                           rack_pinion_ratio)
 from shockfmu.physics.unit import Var, port_index
 
 CLUTCH_PARAMETERS = (
@@ -196,7 +200,25 @@ class _RectifierBase(AbsorberBase):
         s["over_rating"] = bool(over)
         o[RATING_OUT.n_over_rating] = float(s.get("n_over_rating", 0))
 
-    def _ratio_and_mass(self):
+    @staticmethod
+    def drivetrain(p):
+        """Generator ratio, flywheel mass and efficiency of a complete parameter dict.
+
+        Parameters
+        ----------
+        p : dict
+            Every parameter of the variant's :attr:`PARAMETERS` (see
+            :func:`~shockfmu.physics.registry.drivetrain`).
+
+        Returns
+        -------
+        n : float
+            Generator speed per input speed [rad/m].
+        m_s : float
+            Equivalent mass of the unidirectionally rotating parts [kg].
+        eta : float
+            Transmission efficiency [-].
+        """
         raise NotImplementedError
 
     def _init_transmission(self):
@@ -206,7 +228,7 @@ class _RectifierBase(AbsorberBase):
             raise ParameterError(
                 f"d_clutch = {p['d_clutch']:g} m: a clutch dead travel needs an engagement "
                 f"stiffness K_c > 0 (K_c = {p['K_c']:g} N/m)")
-        self.n, self.m_s, self.eta = self._ratio_and_mass()
+        self.n, self.m_s, self.eta = self.drivetrain(p)
         if self.m_s <= 0.0:
             raise ParameterError("the rotating parts have no inertia: m_s must be > 0")
         self.fast = p["L"] <= 0.0 and p["K_c"] <= 0.0
@@ -236,7 +258,7 @@ class _RectifierBase(AbsorberBase):
     def c_g(self, R_tot):
         """Generator damping at the input [N s/m] for total resistance ``R_tot``."""
         p = self.p
-        return self.n * self.n * p["k_t"] * p["k_e"] / (self.eta * R_tot)
+        return generator_damping_at_input(self.n, p["k_t"], p["k_e"], self.eta, R_tot)
 
     def _trans_stored(self):
         s = self.s
@@ -295,12 +317,11 @@ class _RectifierBase(AbsorberBase):
         i, V = self._electrical(v_s, R, R_tot)
         return 0.0, i, self.n * v_s, V
 
-    def _gen_split(self, R, R_tot, int_i2, P_shaft_i):
+    def _gen_split(self, R, int_i2, P_shaft_i):
+        """Load energy and losses of the generator (``P_shaft_i``: integral of ``n i v_s``)."""
         p = self.p
-        E_gear = (1.0 / self.eta - 1.0) * p["k_t"] * P_shaft_i
-        E_conv = (p["k_t"] - p["k_e"]) * P_shaft_i
-        # An open circuit (R = inf) carries no current: no energy into the load.
-        return (R * int_i2 if int_i2 else 0.0), p["R_internal"] * int_i2 + E_gear + E_conv
+        return generator_energy_split(R, p["R_internal"], p["k_t"], p["k_e"], self.eta, int_i2,
+                                      P_shaft_i)
 
     # ------------------------------------------------------------------
     def _trans_step(self, h, v, R):
@@ -355,7 +376,7 @@ class _RectifierBase(AbsorberBase):
             int_v += u * t_lock
             int_v2 += u * u * t_lock
         g = self._nke / R_tot  # i = g v_s
-        E_load, E_loss = self._gen_split(R, R_tot, g * g * int_v2, self.n * g * int_v2)
+        E_load, E_loss = self._gen_split(R, g * g * int_v2, self.n * g * int_v2)
         s["v_s"] = v_end
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         return sv * J, E_load, E_loss + f * int_v + E_jump, None
@@ -429,9 +450,11 @@ class _RectifierBase(AbsorberBase):
     def _step_compliant(self, h, v, R):
         """:meth:`_step_general` for a compliant clutch with ``L = 0``, on local floats.
 
-        The same arithmetic, in the same order, as the general path with its
-        3-state lists (``_substep_general``, ``_mode``, ``_propagate``, ``_book``),
-        so the results agree bit for bit. It drops the current (algebraic here:
+        The same equations as the general path with its 3-state lists
+        (``_substep_general``, ``_mode``, ``_propagate``, ``_book``), kept because
+        it is 1.4 to 2.8 times faster (``benchmarks/bench_absorber_step.py``
+        cases); ``tests/physics/test_mmr_fast_path.py`` compares the two paths by
+        tolerance on states, forces and the energy ledger. It drops the current (algebraic here:
         the state ``i`` stays as it is, as the general path left it) and the
         function calls, dict look-ups and lists of the general path, which
         dominated the cost of a step. Propagators of the regular substep are
@@ -492,7 +515,7 @@ class _RectifierBase(AbsorberBase):
                     mode1 = 2
                 else:
                     mode1 = 0
-                if mode1 == mode or guard > 6:
+                if mode1 == mode or guard > MAX_EVENTS:
                     part = rem
                 else:
                     # Locate the event by linear interpolation of its switching function.
@@ -565,7 +588,7 @@ class _RectifierBase(AbsorberBase):
             z0 = [phi, v_s, i]
             z1 = self._propagate(mode, z0, rem, R_tot, u, compliant)
             mode1 = self._mode(z1[0], z1[1], u, compliant)
-            if mode1 == mode or guard > 6:
+            if mode1 == mode or guard > MAX_EVENTS:
                 part = rem
             else:
                 # Locate the event by linear interpolation of its switching function.
@@ -642,7 +665,7 @@ class _RectifierBase(AbsorberBase):
             im = 0.5 * (z0[2] + z1[2])  # zero in an open circuit
         else:
             im = self.n * p["k_e"] * vsm / R_tot
-        E_load, E_loss = self._gen_split(R, R_tot, hs * im * im, hs * self.n * im * vsm)
+        E_load, E_loss = self._gen_split(R, hs * im * im, hs * self.n * im * vsm)
         acc[1] += E_load
         acc[2] += E_loss
         f = p["f_10"] if z0[1] > 0.0 else 0.0
@@ -677,11 +700,26 @@ class MMRAbsorber(_RectifierBase):
                                                v_s=0.005, x_max=0.075)
     INPUTS = absorber_inputs(R_load_start=23.4)
 
-    def _ratio_and_mass(self):
-        p = self.p
-        n = p["k_h"] * p["k_b"] / p["r_pinion"]
-        m_s = (p["J_m"] * p["k_h"] ** 2 * p["k_b"] ** 2 + p["J_g"] * p["k_b"] ** 2
-               + p["J_b"]) / p["r_pinion"] ** 2
+    @staticmethod
+    def drivetrain(p):
+        """Ratio ``k_h k_b / r``, flywheel mass (ch. 4 eq. 8) and ``eta`` of parameters ``p``.
+
+        Parameters
+        ----------
+        p : dict
+            Every parameter of :attr:`PARAMETERS`.
+
+        Returns
+        -------
+        n : float
+            Generator speed per rack speed [rad/m].
+        m_s : float
+            Equivalent mass of the unidirectionally rotating parts [kg].
+        eta : float
+            Transmission efficiency [-].
+        """
+        n = rack_pinion_ratio(p["k_h"], p["k_b"], p["r_pinion"])
+        m_s = flywheel_mass_ch4(p["J_m"], p["J_g"], p["J_b"], p["k_h"], p["k_b"], p["r_pinion"])
         return n, m_s, p["eta"]
 
 
@@ -721,11 +759,31 @@ class BallScrewMMRAbsorber(_RectifierBase):
                                                v_s=0.005, x_max=2.0 * INCH)
     INPUTS = absorber_inputs(R_load_start=23.4)
 
-    def _ratio_and_mass(self):
-        p = self.p
+    @staticmethod
+    def drivetrain(p):
+        """Ratio ``2 pi k_h / lead``, flywheel mass and efficiency of parameters ``p`` (ch. 5).
+
+        Parameters
+        ----------
+        p : dict
+            Every parameter of :attr:`PARAMETERS`.
+
+        Returns
+        -------
+        n : float
+            Generator speed per nut speed [rad/m].
+        m_s : float
+            Equivalent mass of the rotating parts at the nut [kg].
+        eta : float
+            Back-driving efficiency times ``eta_gear`` [-].
+
+        Raises
+        ------
+        DesignError
+            When the lead angle lies in the dead zone (ch. 5.2.2).
+        """
         check_dead_zone(p["lead"], p["d_p"], p["mu_t"], p["mu_b"])
-        g = 2.0 * math.pi / p["lead"]
-        n = g * p["k_h"]
-        m_s = (p["J_m"] * p["k_h"] ** 2 + p["J_screw"]) * g * g
+        n = ball_screw_ratio(p["lead"], p["k_h"])
+        m_s = flywheel_mass_ball_screw(p["J_m"], p["J_screw"], p["k_h"], p["lead"])
         eta = p["eta_gear"] * backdrive_efficiency(p["lead"], p["d_p"], p["mu_t"], p["mu_b"])
         return n, m_s, eta

@@ -15,6 +15,15 @@ step so that a step costs two small matrix-vector products.
 """
 
 
+#: Events (mode changes) located within one internal substep before the rest of the
+#: substep is taken in the current mode. A state that keeps switching faster than
+#: that sits on the switching surface (a chattering contact or clutch); taking the
+#: remainder unlocated, as a fixed-step method without event location does, keeps
+#: the step (and the co-simulation) going, where refusing it would stop a run for
+#: a local error no larger than one substep's. Every core with located events uses it.
+MAX_EVENTS = 8
+
+
 def solve(A, b):
     """Solve ``A x = b`` for a small dense matrix (lists) by Gaussian elimination.
 

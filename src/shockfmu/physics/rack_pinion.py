@@ -48,9 +48,11 @@ import math
 
 from shockfmu.errors import ParameterError
 from shockfmu.physics.absorber import AbsorberBase, housing_parameters
+from shockfmu.physics.generator import generator_energy_split
 from shockfmu.physics.ports import absorber_inputs
-from shockfmu.physics.pwlinear import PropagatorCache, apply, midpoint_propagator
-from shockfmu.physics.transmission import rack_pinion_ratio
+from shockfmu.physics.pwlinear import MAX_EVENTS, PropagatorCache, apply, midpoint_propagator
+from shockfmu.physics.transmission import (driven_mass_ch2, generator_damping_at_input,
+                                           rack_pinion_ratio)
 from shockfmu.physics.unit import Var
 
 
@@ -110,6 +112,28 @@ class RackPinionAbsorber(AbsorberBase):
     ) + housing_parameters(m_rack=3.0, k_v=600.0, F_c=60.0, F_s=90.0, v_s=0.005, x_max=0.1)
     INPUTS = absorber_inputs(R_load_start=1.0)
 
+    @staticmethod
+    def drivetrain(p):
+        """Generator ratio, driven mass and efficiency of a complete parameter dict.
+
+        Parameters
+        ----------
+        p : dict
+            Every parameter of :attr:`PARAMETERS` (see :func:`~shockfmu.physics.registry.drivetrain`).
+
+        Returns
+        -------
+        n : float
+            Generator speed per rack speed [rad/m].
+        m : float
+            Reflected mass of the driven part ``m_1`` [kg] (ch. 2).
+        eta : float
+            Transmission efficiency [-].
+        """
+        n = rack_pinion_ratio(p["k_h"], p["k_b"], p["r_pinion"])
+        m = driven_mass_ch2(p["J_G"], p["J_m"], p["k_h"], p["r_pinion"], p["eta"], p["k_b"])
+        return n, m, p["eta"]
+
     # ------------------------------------------------------------------
     def _init_transmission(self):
         p = self.p
@@ -117,9 +141,7 @@ class RackPinionAbsorber(AbsorberBase):
             raise ParameterError(
                 f"B = {p['B']:g} m: a backlash gap needs a contact stiffness K_b > 0 "
                 f"(K_b = {p['K_b']:g} N/m)")
-        self.n = rack_pinion_ratio(p["k_h"], p["k_b"], p["r_pinion"])
-        self.m1 = (p["J_G"] + p["J_m"] * p["k_h"] ** 2 * p["k_b"] ** 2) / (
-            p["r_pinion"] ** 2 * p["eta"])
+        self.n, self.m1, _ = self.drivetrain(p)
         self.rigid = p["K_b"] <= 0.0
         if not self.rigid and self.m1 <= 0.0:
             raise ParameterError("J_G + J_m = 0: the compliant model needs a driven inertia")
@@ -178,15 +200,11 @@ class RackPinionAbsorber(AbsorberBase):
             return self._step_rigid(h, v, R)
         return self._step_compliant(h, v, R)
 
-    def _gen_split(self, R, R_tot, int_i2, P_shaft_i):
-        """Split generator energies: load, copper, gear and conversion terms."""
+    def _gen_split(self, R, int_i2, P_shaft_i):
+        """Load energy and losses of the generator (``P_shaft_i``: integral of ``n i v_1``)."""
         p = self.p
-        E_load = R * int_i2 if int_i2 else 0.0  # an open circuit carries nothing
-        E_cu = p["R_internal"] * int_i2
-        # P_shaft_i = integral of n * i * v_1 [A m]
-        E_gear = (1.0 / p["eta"] - 1.0) * p["k_t"] * P_shaft_i
-        E_conv = (p["k_t"] - p["k_e"]) * P_shaft_i
-        return E_load, E_cu + E_gear + E_conv
+        return generator_energy_split(R, p["R_internal"], p["k_t"], p["k_e"], p["eta"], int_i2,
+                                      P_shaft_i)
 
     def _step_rigid(self, h, v, R):
         p = self.p
@@ -201,7 +219,7 @@ class RackPinionAbsorber(AbsorberBase):
         J_jump = self.m1 * dv
         J_gen = self.n * p["k_t"] / p["eta"] * int_i
         J_f10 = p["f_10"] * sv * h
-        E_load, E_loss = self._gen_split(R, R_tot, int_i2, self.n * v * int_i)
+        E_load, E_loss = self._gen_split(R, int_i2, self.n * v * int_i)
         if p["L"] > 0.0:
             s["i"] = i1
         return (J_jump + J_gen + J_f10, E_load,
@@ -222,7 +240,7 @@ class RackPinionAbsorber(AbsorberBase):
                  [K / m1, -C / m1, -n * p["k_t"] / (p["eta"] * m1)],
                  [0.0, n * p["k_e"] / p["L"], -R_tot / p["L"]]]
         else:
-            c_g = n * n * p["k_t"] * p["k_e"] / (p["eta"] * R_tot)
+            c_g = generator_damping_at_input(n, p["k_t"], p["k_e"], p["eta"], R_tot)
             A = [[0.0, -1.0], [K / m1, -(C + c_g) / m1]]
         return midpoint_propagator(A, hs)
 
@@ -243,12 +261,10 @@ class RackPinionAbsorber(AbsorberBase):
             guard = 0
             while rem > 0.0:
                 guard += 1
-                if guard > 8:
-                    return 0.0, 0.0, 0.0, "contact events did not settle within a substep"
                 mode = self._mode(z[0])
                 z1 = self._propagate(z, mode, rem, R_tot, v)
                 mode1 = self._mode(z1[0])
-                if mode1 == mode:
+                if mode1 == mode or guard > MAX_EVENTS:  # (the rest unlocated: MAX_EVENTS)
                     z = self._finish(z, z1, mode, rem, R_tot, v, acc)
                     rem = 0.0
                     continue
@@ -308,7 +324,7 @@ class RackPinionAbsorber(AbsorberBase):
         F_i = (K * (dm - edge) + C * (v - v1m)) if mode else 0.0
         R = R_tot - p["R_internal"]
         acc[0] += hs * F_i
-        E_load, E_loss = self._gen_split(R, R_tot, hs * im * im, hs * self.n * im * v1m)
+        E_load, E_loss = self._gen_split(R, hs * im * im, hs * self.n * im * v1m)
         acc[1] += E_load
         acc[2] += (E_loss + hs * C * (v - v1m) ** 2 + hs * p["f_10"] * sv1 * v1m + extra)
         return z1

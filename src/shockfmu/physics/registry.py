@@ -58,5 +58,62 @@ def make(name, **params):
 
 
 def parameters(name, overrides=None):
-    """Complete parameter dict of ``name`` with ``overrides`` applied (validated)."""
+    """Complete parameter dict of ``name`` with ``overrides`` applied (validated).
+
+    Parameters
+    ----------
+    name : str
+        Absorber name, a key of :data:`ABSORBERS`.
+    overrides : dict or None
+        Parameter values replacing the defaults.
+
+    Returns
+    -------
+    dict
+        Every parameter of the absorber.
+    """
     return check_parameters(absorber_class(name).PARAMETERS, dict(overrides or {}))
+
+
+def drivetrain(name, overrides=None):
+    """Generator ratio, reflected mass and efficiency of absorber ``name``: the one home.
+
+    The cores compute their drivetrain with the same function
+    (``drivetrain(p)`` of the core class, over the formulas of
+    :mod:`shockfmu.physics.transmission`), so a fit or a report that needs the
+    reflected mass gets the mass the FMU steps with, every inertia included
+    (``J_g``, ``J_b`` of the MMR, ``J_screw`` of the ball screw, ``J_G`` of the
+    rack-pinion).
+
+    Parameters
+    ----------
+    name : str
+        ``"rack_pinion"``, ``"mmr"`` or ``"ball_screw_mmr"``.
+    overrides : dict or None
+        Parameter values replacing the defaults.
+
+    Returns
+    -------
+    n : float
+        Generator speed per input speed [rad/m].
+    m : float
+        Reflected mass [kg]: the driven part ``m_1`` of the rack-pinion (ch. 2),
+        the unidirectionally rotating parts ``m_s`` of the rectifiers (ch. 4 eq. 8, ch. 5).
+    eta : float
+        Transmission efficiency [-].
+
+    Raises
+    ------
+    ParameterError
+        When ``name`` has no geared drivetrain (``viscous``) or a parameter is inadmissible.
+
+    Examples
+    --------
+    >>> n, m_s, eta = drivetrain("mmr")
+    >>> n, round(m_s, 2), eta
+    (4875.0, 337.54, 0.65)
+    """
+    cls = absorber_class(name)
+    if not hasattr(cls, "drivetrain"):
+        raise ParameterError(f"variant = {name!r}: has no geared drivetrain")
+    return cls.drivetrain(parameters(name, overrides))

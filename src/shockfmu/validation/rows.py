@@ -147,15 +147,17 @@ def simulate_quarter_car(V, road_class=2, c=C_TABLE, car="suv_suburban_rear", du
     n0 = int(round(settle / step))
     acc = 0.0
     qi, qo, ro = qc.inputs, qc.outputs, road.outputs
+    q_zr, q_dzr, q_F, q_v = qc.IN.z_r, qc.IN.dz_r, qc.IN.F, qc.OUT.v
+    r_z, r_dz = road.OUT.z_r, road.OUT.dz_r
     for k in range(n):
         t = k * step
-        qi[0] = scale * ro[0]
-        qi[1] = scale * ro[1]
-        qi[2] = c * qo[1]
+        qi[q_zr] = scale * ro[r_z]
+        qi[q_dzr] = scale * ro[r_dz]
+        qi[q_F] = c * qo[q_v]
         qc.step(t, step)
         road.step(t, step)
         if k >= n0:
-            acc += qo[1] * qo[1]
+            acc += qo[q_v] * qo[q_v]
     v2 = acc / (n - n0)
     return {"v_rms": math.sqrt(v2), "P_mean": c * v2}
 
@@ -330,30 +332,35 @@ def _road_run(variant, params, R, mph, scale, duration, step=1e-3, settle=3.0, s
     from shockfmu.physics.registry import make
 
     ab = make(variant, **dict(params))
-    ab.inputs[2] = R
+    ab.inputs[ab.IN.R_load] = R
     qi, qo, ro, ai, ao = qc.inputs, qc.outputs, road.outputs, ab.inputs, ab.outputs
+    # Port positions by name (generated from the units' declarations).
+    a_x, a_v, a_F, a_V, a_P, a_E = (ab.IN.x, ab.IN.v, ab.OUT.F, ab.OUT.V_gen, ab.OUT.P_load,
+                                    ab.OUT.E_harvested)
+    q_zr, q_dzr, q_F, q_x, q_v = qc.IN.z_r, qc.IN.dz_r, qc.IN.F, qc.OUT.x, qc.OUT.v
+    r_z, r_dz = road.OUT.z_r, road.OUT.dz_r
     n = int(round((duration + settle) / step))
     n0 = int(round(settle / step))
     E0 = V_pk = P_pk = 0.0
     for k in range(n):
         t = k * step
-        ai[0] = qo[0]
-        ai[1] = qo[1]
+        ai[a_x] = qo[q_x]
+        ai[a_v] = qo[q_v]
         ab.evaluate()
-        qi[0] = scale * ro[0]
-        qi[1] = scale * ro[1]
-        qi[2] = ao[0]
+        qi[q_zr] = scale * ro[r_z]
+        qi[q_dzr] = scale * ro[r_dz]
+        qi[q_F] = ao[a_F]
         qc.step(t, step)
         road.step(t, step)
         msg = ab.step(t, step)
         if msg:
             raise RuntimeError(f"road test {variant} at {mph} mph: {msg}")
         if k == n0:
-            E0 = ao[5]
+            E0 = ao[a_E]
         elif k > n0:
-            V_pk = max(V_pk, abs(ao[2]))
-            P_pk = max(P_pk, ao[1])
-    return {"P_mean": (ao[5] - E0) / duration, "V_peak": V_pk, "P_peak": P_pk}
+            V_pk = max(V_pk, abs(ao[a_V]))
+            P_pk = max(P_pk, ao[a_P])
+    return {"P_mean": (ao[a_E] - E0) / duration, "V_peak": V_pk, "P_peak": P_pk}
 
 
 def road_run(variant, params, R, mph, scale, duration):

@@ -50,7 +50,7 @@ from shockfmu.errors import ParameterError
 from operator import itemgetter
 
 from shockfmu.physics.constants import G_N, INCH, LB
-from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters, expect_order
 
 from quarter_car.switched import ContactSystem, WorkLimitError
 
@@ -287,10 +287,25 @@ class FullCar(PortedUnit):
 
     # --- stepping ---------------------------------------------------------------
     def step(self, t, h):
-        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
+        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        h : float
+            Step size [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else a message naming the problem and the time
+            (the state is then unchanged).
+        """
         if h <= 0.0 or not math.isfinite(h):
             return f"step h = {h!r} s at t = {t:.6g} s: must be > 0"
-        (F1, F2, F3, F4, r1, dr1, r2, dr2, r3, dr3, r4, dr4) = _READ_STEP(self.inputs)
+        # (the order is checked at import: expect_order)
+        (F1, F2, F3, F4, r1, dr1, r2, dr2, r3, dr3, r4, dr4) = self.inputs
         y = self.y
         k_t, c_t = self._kt
         W1, W2, W3, W4 = self.W
@@ -336,9 +351,8 @@ _IN, _OUT = FullCar.IN, FullCar.OUT
 _READ_F = itemgetter(*(int(_IN[f"F_{c}"]) for c in CORNERS))
 _READ_Z_R = itemgetter(*(int(_IN[f"z_r_{c}"]) for c in CORNERS))
 _READ_DZ_R = itemgetter(*(int(_IN[f"dz_r_{c}"]) for c in CORNERS))
-_READ_STEP = itemgetter(*(int(_IN[n]) for n in (
-    "F_fl", "F_fr", "F_rl", "F_rr", "z_r_fl", "dz_r_fl", "z_r_fr", "dz_r_fr",
-    "z_r_rl", "dz_r_rl", "z_r_rr", "dz_r_rr")))
+expect_order(_IN, "F_fl", "F_fr", "F_rl", "F_rr", "z_r_fl", "dz_r_fl", "z_r_fr", "dz_r_fr",
+             "z_r_rl", "dz_r_rl", "z_r_rr", "dz_r_rr")  # FullCar.step unpacks them so
 _X = tuple(int(_OUT[f"x_{c}"]) for c in CORNERS)
 _V = tuple(int(_OUT[f"v_{c}"]) for c in CORNERS)
 _F_TIRE = tuple(int(_OUT[f"F_tire_dyn_{c}"]) for c in CORNERS)

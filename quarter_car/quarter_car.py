@@ -57,11 +57,10 @@ Presets
 """
 
 import math
-from operator import itemgetter
 
 from shockfmu.errors import ParameterError
 from shockfmu.physics.constants import G_N, LB
-from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters, expect_order
 
 from quarter_car.switched import ContactSystem, WorkLimitError
 
@@ -214,7 +213,7 @@ class QuarterCar(PortedUnit):
 
     def evaluate(self):
         """Compute the outputs from the current state and the current inputs."""
-        z_r, dz_r, F = _READ_INPUTS(self.inputs)
+        z_r, dz_r, F = self.inputs  # (the order is checked at import: expect_order)
         z_s, z_u, dz_s, dz_u, _ = self.y
         self._outputs(z_s, z_u, dz_s, dz_u, z_r, dz_r, F)
 
@@ -223,15 +222,9 @@ class QuarterCar(PortedUnit):
         x = z_s - z_u
         v = dz_s - dz_u
         T = k_t * (z_r - z_u) + c_t * (dz_r - dz_u)
-        o = self.outputs
-        o[_X] = x
-        o[_V] = v
-        o[_A_S] = (-k_s * x - c_s * v - F) / m_s
-        o[_F_TIRE] = T if T > -W else -W
-        o[_TRAVEL] = x
-        o[_Z_S] = z_s
-        o[_Z_U] = z_u
-        o[_DZ_S] = dz_s
+        # One slice in the declared order (checked at import: expect_order).
+        self.outputs[:_N_OUT] = (x, v, (-k_s * x - c_s * v - F) / m_s, T if T > -W else -W, x,
+                                 z_s, z_u, dz_s)
 
     # --- stepping ---------------------------------------------------------------
     def _cache(self, h):
@@ -242,8 +235,22 @@ class QuarterCar(PortedUnit):
         self._ff = self.sys.phi(0, h)[1]
 
     def step(self, t, h):
-        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message."""
-        z_r, dz_r, F = _READ_INPUTS(self.inputs)
+        """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        h : float
+            Step size [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else a message naming the problem and the time
+            (the state is then unchanged).
+        """
+        z_r, dz_r, F = self.inputs  # (the order is checked at import: expect_order)
         z_s, z_u, dz_s, dz_u, _ = self.y
         k_t, c_t, W, h_max = self._k
         if h != self._h:
@@ -284,9 +291,9 @@ class QuarterCar(PortedUnit):
 #: Positions of the quarter car's inputs and outputs (generated from its declarations).
 IN, OUT = QuarterCar.IN, QuarterCar.OUT
 _Z_R = int(IN.z_r)
-_READ_INPUTS = itemgetter(int(IN.z_r), int(IN.dz_r), int(IN.F))  # -> (z_r, dz_r, F), by name
-_X, _V, _A_S, _F_TIRE = int(OUT.x), int(OUT.v), int(OUT.a_s), int(OUT.F_tire_dyn)
-_TRAVEL, _Z_S, _Z_U, _DZ_S = int(OUT.travel), int(OUT.z_s), int(OUT.z_u), int(OUT.dz_s)
+# The hot path unpacks the inputs and writes the outputs in one slice, in this order.
+expect_order(IN, "z_r", "dz_r", "F")
+_N_OUT = expect_order(OUT, "x", "v", "a_s", "F_tire_dyn", "travel", "z_s", "z_u", "dz_s")
 
 
 def preset(name, **overrides):

@@ -428,7 +428,15 @@ class RoadProfile(PortedUnit):
         o[_Z_R], o[_DZ_R] = self._at(self.t)
 
     def step(self, t, h):
-        """Advance to ``t + h``; ``None`` (the profile cannot fail)."""
+        """Advance to ``t + h``; ``None`` (the profile cannot fail).
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        h : float
+            Step size [s].
+        """
         self.t = t = t + h
         o = self.outputs
         o[_Z_R], o[_DZ_R] = self._at(t)

@@ -9,7 +9,7 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from quarter_car.full_car import CORNERS, FullCar
-from quarter_car.quarter_car import G_N, PRESETS, QuarterCar, preset
+from quarter_car.quarter_car import G_N, OUT, PRESETS, QuarterCar, preset
 from quarter_car.road import KINDS, N0, RoadProfile, iso_gd0
 from shockfmu.errors import ParameterError
 
@@ -63,9 +63,9 @@ def test_undamped_free_vibration_matches_the_modal_solution():
     out = run(car, RoadProfile(kind=KINDS["flat"]), n)
     # the golden car's body and wheel-hop frequencies
     assert np.sqrt(w2) / (2 * math.pi) == pytest.approx([1.208, 11.005], abs=0.001)
-    assert np.abs(out[:, 5] - z_s).max() <= RTOL * 0.005
-    assert np.abs(out[:, 6] - z_u).max() <= RTOL * 0.005
-    assert np.array_equal(out[:, 0], out[:, 4])  # travel is x
+    assert np.abs(out[:, OUT.z_s] - z_s).max() <= RTOL * 0.005
+    assert np.abs(out[:, OUT.z_u] - z_u).max() <= RTOL * 0.005
+    assert np.array_equal(out[:, OUT.x], out[:, OUT.travel])  # travel is x
     assert car.switches == 0
 
 
@@ -79,9 +79,9 @@ def test_damped_free_vibration_matches_the_matrix_exponential():
     out = run(car, RoadProfile(kind=KINDS["flat"]), 1500)
     for k in (0, 99, 777, 1499):
         ref = scipy.linalg.expm(A * H * (k + 1)) @ y0
-        assert out[k, 5] == pytest.approx(ref[0], rel=RTOL, abs=RTOL * 0.01)
-        assert out[k, 6] == pytest.approx(ref[1], rel=RTOL, abs=RTOL * 0.01)
-        assert out[k, 1] == pytest.approx(ref[2] - ref[3], rel=RTOL, abs=RTOL * 0.1)
+        assert out[k, OUT.z_s] == pytest.approx(ref[0], rel=RTOL, abs=RTOL * 0.01)
+        assert out[k, OUT.z_u] == pytest.approx(ref[1], rel=RTOL, abs=RTOL * 0.01)
+        assert out[k, OUT.v] == pytest.approx(ref[2] - ref[3], rel=RTOL, abs=RTOL * 0.1)
 
 
 # --- sine road ------------------------------------------------------------------------
@@ -160,12 +160,12 @@ def test_tire_lifts_off_a_big_bump_and_matches_an_event_located_reference():
     n = 300
     out = run(car, road, n)
     W = (p["m_s"] + p["m_u"]) * G_N
-    airborne = out[:, 3] == -W
+    airborne = out[:, OUT.F_tire_dyn] == -W
     assert car.switches >= 2
     assert 0.05 < airborne.sum() * H < 0.09
-    assert out[:, 3].min() == -W  # the tire never pulls
+    assert out[:, OUT.F_tire_dyn].min() == -W  # the tire never pulls
     x_ref = reference_with_events(p, road, n, H)
-    assert np.abs(out[:, 0] - x_ref).max() <= RTOL * np.abs(x_ref).max()
+    assert np.abs(out[:, OUT.x] - x_ref).max() <= RTOL * np.abs(x_ref).max()
 
 
 def test_no_lift_off_on_a_small_bump():

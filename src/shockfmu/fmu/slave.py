@@ -481,6 +481,20 @@ class UnitSlave(Fmi2Slave):
             self.log(msg, Fmi2Status.error)
 
     def do_step(self, current_time, step_size):
+        """``fmi2DoStep``: step the core; ``False`` (fmi2Discard) with a log message when refused.
+
+        Parameters
+        ----------
+        current_time : float
+            Communication point the step starts from; must be where the last step ended [s].
+        step_size : float
+            Communication step size [s].
+
+        Returns
+        -------
+        bool
+            ``True`` when the step was taken.
+        """
         if self._problem is not None:
             self.log(self._problem, Fmi2Status.error)
             return False

@@ -51,16 +51,15 @@ from shockfmu.physics.dahl import dahl_step
 from shockfmu.physics.friction import stribeck
 from shockfmu.physics.ports import (ABSORBER_IN, ABSORBER_OUT, ABSORBER_OUTPUTS,
                                     external_resistance)
-from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters, expect_order
 
 # Port positions of the hot path as plain ints (generated from the port contract).
 _X, _V = int(ABSORBER_IN.x), int(ABSORBER_IN.v)
 _R_LOAD, _R_JOUNCE, _R_REBOUND = (int(ABSORBER_IN.R_load), int(ABSORBER_IN.R_jounce),
                                   int(ABSORBER_IN.R_rebound))
-_F, _P_LOAD, _V_GEN, _I_GEN = (int(ABSORBER_OUT.F), int(ABSORBER_OUT.P_load),
-                               int(ABSORBER_OUT.V_gen), int(ABSORBER_OUT.I_gen))
-_OMEGA, _E_HARV, _E_MECH, _E_LOSS = (int(ABSORBER_OUT.omega_gen), int(ABSORBER_OUT.E_harvested),
-                                     int(ABSORBER_OUT.E_mech), int(ABSORBER_OUT.E_loss))
+# _write_outputs writes the outputs of the contract in one slice, in this order.
+_N_OUT = expect_order(ABSORBER_OUT, "F", "P_load", "V_gen", "I_gen", "omega_gen", "E_harvested",
+                      "E_mech", "E_loss")
 
 
 def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.1):
@@ -183,11 +182,23 @@ class AbsorberBase(PortedUnit):
 
     # --- inputs ---------------------------------------------------------------
     def check_inputs(self, t):
-        """``None`` when the inputs are admissible at ``t``, else a message naming the input."""
-        msg = check_inputs(self.INPUTS, self.inputs, t)
+        """``None`` when the inputs are admissible at ``t``, else a message naming the input.
+
+        Parameters
+        ----------
+        t : float
+            Time the inputs are checked for (named in the message) [s].
+
+        Returns
+        -------
+        str or None
+            ``None``, or a message naming the input, its value and ``t``.
+        """
+        inp = self.inputs
+        msg = check_inputs(self.INPUTS, inp, t)
         if msg:
             return msg
-        x = self.inputs[_X]
+        x = inp[_X]
         if abs(x) > self.p["x_max"]:
             return (f"x = {x:g} m at t = {t:.6g} s: outside the travel of the absorber "
                     f"(|x| <= x_max = {self.p['x_max']:g} m)")
@@ -274,15 +285,9 @@ class AbsorberBase(PortedUnit):
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
             F, e_term = self._delayed(s["t"], F, e_term)
-        o = self.outputs
-        o[_F] = F
-        o[_P_LOAD] = P_load
-        o[_V_GEN] = e_term
-        o[_I_GEN] = i
-        o[_OMEGA] = omega
-        o[_E_HARV] = s["E_harv"]
-        o[_E_MECH] = s["E_mech"]
-        o[_E_LOSS] = s["E_loss"]
+        # In place (the FMU layer holds the list), in the order checked by expect_order.
+        self.outputs[:_N_OUT] = (F, P_load, e_term, i, omega, s["E_harv"], s["E_mech"],
+                                 s["E_loss"])
 
     def _delayed(self, t, F, V):
         """Force and voltage as seen ``t_delay`` ago (linear interpolation in the history)."""
@@ -360,6 +365,19 @@ class AbsorberBase(PortedUnit):
 
         Afterwards the outputs are the values at ``t + h`` (see the module
         docstring for the force port).
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        h : float
+            Step size [s].
+
+        Returns
+        -------
+        str or None
+            ``None`` on success, else a message naming the problem and the time
+            (the state is then unchanged).
         """
         inp = self.inputs
         v = inp[_V]
@@ -376,7 +394,8 @@ class AbsorberBase(PortedUnit):
             if isinstance(res, str):
                 return res
         new = res[0]  # the outputs after the step are the values at t + h
-        saved_outputs = list(self.outputs)
+        out = self.outputs
+        saved_outputs = list(out)
         self.s = new
         try:
             if self._housing[3]:
@@ -384,14 +403,14 @@ class AbsorberBase(PortedUnit):
             self._write_outputs(v, R, f_fric)
         except (ArithmeticError, ValueError) as exc:
             self.s = old
-            self.outputs[:] = saved_outputs
+            out[:] = saved_outputs
             return f"numerical failure at t = {t:.6g} s: {exc}"
         # The sum is finite when every output is (cheap); only when it is not, look
         # closer (finite outputs can still overflow the sum).
-        check = sum(self.outputs)
-        if check - check != 0.0 and not all(math.isfinite(o) for o in self.outputs):
+        check = sum(out)
+        if check - check != 0.0 and not all(math.isfinite(o) for o in out):
             self.s = old
-            self.outputs[:] = saved_outputs
+            out[:] = saved_outputs
             return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         return None
 

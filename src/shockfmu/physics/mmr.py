@@ -49,7 +49,7 @@ from shockfmu.physics.absorber import AbsorberBase, housing_parameters
 from shockfmu.physics.ballscrew import backdrive_efficiency, check_dead_zone
 from shockfmu.physics.constants import INCH
 from shockfmu.physics.generator import K_E_150W, generator_energy_split
-from shockfmu.physics.ports import ABSORBER_OUT, ABSORBER_OUTPUTS, absorber_inputs
+from shockfmu.physics.ports import ABSORBER_OUTPUTS, absorber_inputs
 from shockfmu.physics.pwlinear import (MAX_EVENTS, PropagatorCache, apply, midpoint_propagator,
                                        midpoint_propagator2)
 from shockfmu.physics.rack_pinion import generator_parameters
@@ -160,6 +160,9 @@ RATING_OUTPUTS = ABSORBER_OUTPUTS + (
 )
 #: Positions of the rectifiers' outputs (generated from :data:`RATING_OUTPUTS`).
 RATING_OUT = port_index(RATING_OUTPUTS, "RatingOut")
+# Plain ints for the per-step rating check (an enum member look-up costs ~0.1 us).
+_OMEGA, _I_GEN = int(RATING_OUT.omega_gen), int(RATING_OUT.I_gen)
+_N_OVER_RATING = int(RATING_OUT.n_over_rating)
 
 
 class _RectifierBase(AbsorberBase):
@@ -182,7 +185,7 @@ class _RectifierBase(AbsorberBase):
 
     def _check_ratings(self, t):
         p, s, o = self.p, self.s, self.outputs
-        omega, i = o[ABSORBER_OUT.omega_gen], abs(o[ABSORBER_OUT.I_gen])
+        omega, i = o[_OMEGA], abs(o[_I_GEN])
         emf = p["k_e"] * omega
         over = []
         if p["omega_rated"] > 0.0 and omega > p["omega_rated"]:
@@ -198,7 +201,7 @@ class _RectifierBase(AbsorberBase):
             self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
                                  + "; ".join(over) + f" (excursion {s['n_over_rating']})")
         s["over_rating"] = bool(over)
-        o[RATING_OUT.n_over_rating] = float(s.get("n_over_rating", 0))
+        o[_N_OVER_RATING] = float(s.get("n_over_rating", 0))
 
     @staticmethod
     def drivetrain(p):

@@ -37,7 +37,7 @@ def rack_pinion_ratio(k_h, k_b, r_pinion):
 
 def ball_screw_ratio(lead, k_h=1.0):
     """Generator speed per nut speed [rad/m]: ``2 pi k_h / lead``."""
-    return 2.0 * math.pi * k_h / lead
+    return 2.0 * math.pi / lead * k_h  # (2 pi / lead first: the order the core always used)
 
 
 def driven_mass_ch2(J_G, J_m, k_h, r_pinion, eta, k_b=1.0):
@@ -174,6 +174,28 @@ def equivalent_damping(k_h, k_t, k_e, r_pinion, eta, R, k_v=0.0):
 
     ``C_eq = k_h^2 k_t k_e / (r^2 eta R) + k_v`` with ``R`` the total circuit
     resistance (internal + external).
+
+    Parameters
+    ----------
+    k_h : float
+        Planetary gearhead ratio [-] (bevel ratio 1, as in ch. 2).
+    k_t : float
+        Torque constant [N m/A].
+    k_e : float
+        Back-EMF constant [V s/rad].
+    r_pinion : float
+        Pinion radius [m].
+    eta : float
+        Transmission efficiency [-].
+    R : float
+        Total circuit resistance [ohm].
+    k_v : float
+        Viscous friction of casing and guides [N s/m].
+
+    Returns
+    -------
+    float
+        ``C_eq`` [N s/m].
 
     Examples
     --------

@@ -235,6 +235,48 @@ def port_index(variables, name="Ports"):
     return _index_enum(name, names)
 
 
+def expect_order(index, *names):
+    """Check that ``names`` are the first ports of ``index``, in this order.
+
+    For the hot paths that unpack a whole port list (``z_r, dz_r, F =
+    self.inputs``) or write it in one slice: called once at import, next to
+    that code, it turns a reordered declaration into an error at import
+    instead of values silently read or written in the wrong place.
+
+    Parameters
+    ----------
+    index : enum.IntEnum
+        A port index from :func:`port_index` (``U.IN``, ``U.OUT``).
+    *names : str
+        The port names the code reads or writes by position, from position 0.
+
+    Returns
+    -------
+    int
+        ``len(names)`` (the end of the slice the code may write).
+
+    Raises
+    ------
+    ParameterError
+        Naming the declared order when it differs.
+
+    Examples
+    --------
+    >>> IX = port_index((Var("x", "m", "extension"), Var("v", "m/s", "rate")), "AbsorberIn")
+    >>> expect_order(IX, "x", "v")
+    2
+    >>> expect_order(IX, "v", "x")
+    Traceback (most recent call last):
+    ...
+    shockfmu.errors.ParameterError: AbsorberIn: the code reads or writes the ports ('v', 'x') by position, but they are declared as ('x', 'v')
+    """
+    declared = tuple(m.name for m in index)[:len(names)]
+    if declared != names:
+        raise ParameterError(f"{index.__name__}: the code reads or writes the ports {names} by "
+                             f"position, but they are declared as {declared}")
+    return len(names)
+
+
 class _PortNames:
     """Class attribute ``IN``/``OUT``: :func:`port_index` of the class's own declaration."""
 
@@ -252,20 +294,28 @@ class _PortNames:
 
 
 def _fixed_list(slot, what):
-    """A property whose list is bound once; assigning copies into it (same length)."""
+    """Property ``inputs``/``outputs``: a list bound once; assigning copies into it.
+
+    The list lives in the plain attribute ``slot``, set with ``setattr`` (the
+    instance's ``__dict__`` is never touched, which would slow every attribute
+    of the unit down); the getter is C-level (``operator.attrgetter``).
+    """
 
     def assign(self, values):
-        current = self.__dict__.get(slot)
+        current = getattr(self, slot, None)
         values = list(values)
-        if current is None:
-            self.__dict__[slot] = values
+        if current is None:  # the first binding, in the unit's __init__
+            setattr(self, slot, values)
         elif len(values) != len(current):
             raise ParameterError(f"{type(self).__name__}.{what}: {len(values)} values for "
                                  f"{len(current)} ports")
         else:
             current[:] = values
 
-    return property(attrgetter(slot), assign,
+    def refuse(self):
+        raise AttributeError(f"{type(self).__name__}.{what}: a unit's port list stays bound")
+
+    return property(attrgetter(slot), assign, refuse,
                     doc=f"The unit's {what} in declaration order (one list for its life).")
 
 

@@ -455,8 +455,9 @@ class _RectifierBase(AbsorberBase):
 
         The same equations as the general path with its 3-state lists
         (``_substep_general``, ``_mode``, ``_propagate``, ``_book``), kept because
-        it is 1.4 to 2.8 times faster (``benchmarks/bench_absorber_step.py``
-        cases); ``tests/physics/test_mmr_fast_path.py`` compares the two paths by
+        it is 1.3 to 3.1 times faster (measured on the ``mmr (clutch lag)`` case of
+        ``benchmarks/bench_absorber_step.py`` and the vehicle clutch);
+        ``tests/physics/test_mmr_fast_path.py`` compares the two paths by
         tolerance on states, forces and the energy ledger. It drops the current (algebraic here:
         the state ``i`` stays as it is, as the general path left it) and the
         function calls, dict look-ups and lists of the general path, which

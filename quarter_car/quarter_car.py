@@ -59,11 +59,10 @@ Presets
 import math
 
 from shockfmu.errors import ParameterError
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from shockfmu.physics.constants import G_N, LB
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters, expect_order
 
 from quarter_car.switched import ContactSystem, WorkLimitError
-
-G_N = 9.80665  # standard gravity [m/s^2]
 
 _GOLDEN_MS = 250.0  # [kg]
 PRESETS = {
@@ -84,20 +83,17 @@ PRESETS = {
         "c_t": 0.0,
     },
     "suv_suburban_rear": {
-        "m_s": 1115.0 * 0.45359237 - 75.0,  # 430.76 kg: rear corner curb load minus unsprung
+        "m_s": 1115.0 * LB - 75.0,  # 430.76 kg: rear corner curb load minus unsprung
         "m_u": 75.0,
-        "k_s": (1115.0 * 0.45359237 - 75.0) * (2.0 * math.pi * 1.4) ** 2,  # 33.33 kN/m, 1.4 Hz
+        "k_s": (1115.0 * LB - 75.0) * (2.0 * math.pi * 1.4) ** 2,  # 33.33 kN/m, 1.4 Hz
         "c_s": 0.0,
         "k_t": 280.0e3,
         "c_t": 0.0,
     },
 }
 
-# Output indices.
-X, V, A_S, F_TIRE, TRAVEL, Z_S, Z_U = range(7)
 
-
-class QuarterCar:
+class QuarterCar(PortedUnit):
     """Quarter-car vehicle unit; see :mod:`shockfmu.physics.unit` for the protocol.
 
     Parameters
@@ -118,10 +114,10 @@ class QuarterCar:
     Examples
     --------
     >>> car = QuarterCar(**PRESETS["golden_car"])
-    >>> car.inputs[:] = [0.0, 0.0, 100.0]   # z_r, dz_r, F: push the body down
+    >>> car.inputs[IN.F] = 100.0            # push the body down
     >>> car.step(0.0, 1e-3) is None
     True
-    >>> car.outputs[X] < 0.0                 # the absorber is compressed
+    >>> car.outputs[OUT.x] < 0.0            # the absorber is compressed
     True
     """
 
@@ -189,7 +185,7 @@ class QuarterCar:
         p = self.p
         self.t = 0.0
         # y = [z_s, z_u, dz_s, dz_u, r] (positions, rates, road; see quarter_car.switched)
-        self.y = (p["z_s0"], p["z_u0"], 0.0, 0.0, self.inputs[0])
+        self.y = (p["z_s0"], p["z_u0"], 0.0, 0.0, self.inputs[_Z_R])
         self.switches = 0
         self.evaluate()
 
@@ -241,7 +237,7 @@ class QuarterCar:
 
     def evaluate(self):
         """Compute the outputs from the current state and the current inputs."""
-        z_r, dz_r, F = self.inputs
+        z_r, dz_r, F = self.inputs  # (the order is checked at import: expect_order)
         z_s, z_u, dz_s, dz_u, _ = self.y
         self._outputs(z_s, z_u, dz_s, dz_u, z_r, dz_r, F)
 
@@ -250,8 +246,9 @@ class QuarterCar:
         x = z_s - z_u
         v = dz_s - dz_u
         T = k_t * (z_r - z_u) + c_t * (dz_r - dz_u)
-        self.outputs[:] = (x, v, (-k_s * x - c_s * v - F) / m_s, T if T > -W else -W, x,
-                           z_s, z_u, dz_s)
+        # One slice in the declared order (checked at import: expect_order).
+        self.outputs[:_N_OUT] = (x, v, (-k_s * x - c_s * v - F) / m_s, T if T > -W else -W, x,
+                                 z_s, z_u, dz_s)
 
     # --- stepping ---------------------------------------------------------------
     def _cache(self, h):
@@ -267,16 +264,17 @@ class QuarterCar:
         Parameters
         ----------
         t : float
-            Start of the step [s].
+            Time at the start of the step [s].
         h : float
-            Step [s]; longer than ``h_max`` it is split into substeps.
+            Step size [s].
 
         Returns
         -------
         str or None
-            ``None`` on success, else the message (a bad step, or an integration failure).
+            ``None`` on success, else a message naming the problem and the time
+            (the state is then unchanged).
         """
-        z_r, dz_r, F = self.inputs
+        z_r, dz_r, F = self.inputs  # (the order is checked at import: expect_order)
         z_s, z_u, dz_s, dz_u, _ = self.y
         k_t, c_t, W, h_max = self._k
         if h != self._h:
@@ -312,6 +310,14 @@ class QuarterCar:
         self.t = t + h
         self._outputs(z_s, z_u, dz_s, dz_u, r, dz_r, F)
         return None
+
+
+#: Positions of the quarter car's inputs and outputs (generated from its declarations).
+IN, OUT = QuarterCar.IN, QuarterCar.OUT
+_Z_R = int(IN.z_r)
+# The hot path unpacks the inputs and writes the outputs in one slice, in this order.
+expect_order(IN, "z_r", "dz_r", "F")
+_N_OUT = expect_order(OUT, "x", "v", "a_s", "F_tire_dyn", "travel", "z_s", "z_u", "dz_s")
 
 
 def preset(name, **overrides):

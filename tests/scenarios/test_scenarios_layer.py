@@ -23,12 +23,11 @@ def test_docstring_examples_run(module):
 
 
 def test_one_unit_table_for_physics_and_the_format():
-    # shockfmu.units is the table's home below ssp; until physics.unit imports it from
-    # there, the two must not drift apart.
+    # shockfmu.units is the table's one home, below ssp; physics.unit re-exports that object.
     from shockfmu.physics.unit import UNITS as physics_units
     from shockfmu.units import UNITS
 
-    assert physics_units == UNITS
+    assert physics_units is UNITS
 
 
 def test_a_checkout_runs_its_own_ssp_folder():

@@ -155,7 +155,7 @@ def source_tree(source_root=None):
 
 def _bundled_name(modname):
     """Is ``modname`` (absolute) one that may be bundled into an FMU?"""
-    return (modname == "shockfmu.errors" or modname == "shockfmu.fmu.slave"
+    return (modname in ("shockfmu.errors", "shockfmu.units", "shockfmu.fmu.slave")
             or modname == "shockfmu.physics" or modname.startswith("shockfmu.physics.")
             or modname == "quarter_car" or modname.startswith("quarter_car."))
 
@@ -317,7 +317,7 @@ def plan_bundle(unit, source_root=None):
                         queue.append(target)
                     else:
                         problems.append(f"{where} imports {target}: only shockfmu.errors, "
-                                        "shockfmu.physics and quarter_car can be bundled into "
+                                        "shockfmu.units, shockfmu.physics and quarter_car can be bundled into "
                                         "an FMU")
             elif top == "pythonfmu" and name == "shockfmu.fmu.slave":
                 pass

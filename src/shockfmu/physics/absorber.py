@@ -49,11 +49,17 @@ import math
 from shockfmu.errors import ParameterError
 from shockfmu.physics.dahl import dahl_step
 from shockfmu.physics.friction import stribeck
-from shockfmu.physics.ports import ABSORBER_OUTPUTS, external_resistance
-from shockfmu.physics.unit import Var, check_inputs, check_parameters
+from shockfmu.physics.ports import (ABSORBER_IN, ABSORBER_OUT, ABSORBER_OUTPUTS,
+                                    external_resistance)
+from shockfmu.physics.unit import PortedUnit, Var, check_inputs, check_parameters, expect_order
 
-# Output indices (order of ABSORBER_OUTPUTS).
-F_, P_LOAD, V_GEN, I_GEN, OMEGA, E_HARV, E_MECH, E_LOSS = range(8)
+# Port positions of the hot path as plain ints (generated from the port contract).
+_X, _V = int(ABSORBER_IN.x), int(ABSORBER_IN.v)
+_R_LOAD, _R_JOUNCE, _R_REBOUND = (int(ABSORBER_IN.R_load), int(ABSORBER_IN.R_jounce),
+                                  int(ABSORBER_IN.R_rebound))
+# _write_outputs writes the outputs of the contract in one slice, in this order.
+_N_OUT = expect_order(ABSORBER_OUT, "F", "P_load", "V_gen", "I_gen", "omega_gen", "E_harvested",
+                      "E_mech", "E_loss")
 
 
 def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.1):
@@ -97,7 +103,7 @@ def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.
     )
 
 
-class AbsorberBase:
+class AbsorberBase(PortedUnit):
     """Base of all absorber cores; see :mod:`shockfmu.physics.unit` for the protocol.
 
     Subclasses define ``NAME``, ``DESCRIPTION``, ``PARAMETERS``, ``INPUTS`` and
@@ -226,17 +232,18 @@ class AbsorberBase:
         Parameters
         ----------
         t : float
-            Time of the check, for the message [s].
+            Time the inputs are checked for (named in the message) [s].
 
         Returns
         -------
         str or None
-            ``None`` or the message (a bad value, or ``x`` outside ``+-x_max``).
+            ``None``, or a message naming the input, its value and ``t``.
         """
-        msg = check_inputs(self.INPUTS, self.inputs, t)
+        inp = self.inputs
+        msg = check_inputs(self.INPUTS, inp, t)
         if msg:
             return msg
-        x = self.inputs[0]
+        x = inp[_X]
         if abs(x) > self.p["x_max"]:
             return (f"x = {x:g} m at t = {t:.6g} s: outside the travel of the absorber "
                     f"(|x| <= x_max = {self.p['x_max']:g} m)")
@@ -282,10 +289,10 @@ class AbsorberBase:
         --------
         >>> from shockfmu.physics.viscous import ViscousAbsorber
         >>> a = ViscousAbsorber(m_rack=2.0)
-        >>> a.inputs[1] = 0.1
+        >>> a.inputs[a.IN.v] = 0.1
         >>> a.evaluate(); a.step(0.0, 0.01)
-        >>> a.inputs[1] = 0.2  # the next step's input: F is that step's mean force
-        >>> a.evaluate(); F = a.outputs[0]
+        >>> a.inputs[a.IN.v] = 0.2  # the next step's input: F is that step's mean force
+        >>> a.evaluate(); F = a.outputs[a.OUT.F]
         >>> round(F, 9)  # c v + m (v - v_prev) / h = 5000 * 0.2 + 2 * 0.1 / 0.01
         1020.0
         >>> E0 = a.s["E_mech"]; a.step(0.01, 0.01)
@@ -293,8 +300,8 @@ class AbsorberBase:
         True
         """
         inp = self.inputs
-        v = inp[1]
-        R = external_resistance(v, inp[2], inp[3], inp[4])
+        v = inp[_V]
+        R = external_resistance(v, inp[_R_LOAD], inp[_R_JOUNCE], inp[_R_REBOUND])
         f_fric = stribeck(v, *self._friction)
         s = self.s
         h = s["h_prev"]
@@ -323,9 +330,9 @@ class AbsorberBase:
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
             F, e_term = self._delayed(s["t"], F, e_term)
-        # In place (the FMU layer holds the list); the order of ABSORBER_OUTPUTS.
-        self.outputs[F_:E_LOSS + 1] = (F, P_load, e_term, i, omega,
-                                       s["E_harv"], s["E_mech"], s["E_loss"])
+        # In place (the FMU layer holds the list), in the order checked by expect_order.
+        self.outputs[:_N_OUT] = (F, P_load, e_term, i, omega, s["E_harv"], s["E_mech"],
+                                 s["E_loss"])
 
     def _delayed(self, t, F, V):
         """Force and voltage as seen ``t_delay`` ago (linear interpolation in the history)."""
@@ -407,19 +414,19 @@ class AbsorberBase:
         Parameters
         ----------
         t : float
-            Start of the step [s].
+            Time at the start of the step [s].
         h : float
-            Step [s].
+            Step size [s].
 
         Returns
         -------
         str or None
-            ``None`` on success, else the message of what failed (the FMU reports it as
-            ``fmi2Error``).
+            ``None`` on success, else a message naming the problem and the time
+            (the state is then unchanged).
         """
         inp = self.inputs
-        v = inp[1]
-        R = external_resistance(v, inp[2], inp[3], inp[4])
+        v = inp[_V]
+        R = external_resistance(v, inp[_R_LOAD], inp[_R_JOUNCE], inp[_R_REBOUND])
         f_fric = stribeck(v, *self._friction)
         trial = self._trial
         self._trial = None
@@ -432,7 +439,8 @@ class AbsorberBase:
             if isinstance(res, str):
                 return res
         new = res[0]  # the outputs after the step are the values at t + h
-        saved_outputs = list(self.outputs)
+        out = self.outputs
+        saved_outputs = list(out)
         self.s = new
         try:
             if self._housing[3]:
@@ -440,14 +448,14 @@ class AbsorberBase:
             self._write_outputs(v, R, f_fric)
         except (ArithmeticError, ValueError) as exc:
             self.s = old
-            self.outputs[:] = saved_outputs
+            out[:] = saved_outputs
             return f"numerical failure at t = {t:.6g} s: {exc}"
         # The sum is finite when every output is (cheap); only when it is not, look
         # closer (finite outputs can still overflow the sum).
-        check = sum(self.outputs)
-        if check - check != 0.0 and not all(math.isfinite(o) for o in self.outputs):
+        check = sum(out)
+        if check - check != 0.0 and not all(math.isfinite(o) for o in out):
             self.s = old
-            self.outputs[:] = saved_outputs
+            out[:] = saved_outputs
             return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         return None
 

@@ -22,9 +22,15 @@ Protocol of a unit class ``U``:
     builds the core; raises :class:`~shockfmu.errors.ParameterError` naming
     the parameter and value when a value is inadmissible.
 ``u.inputs`` / ``u.outputs``
-    plain lists of floats in declaration order; the FMU layer reads and writes
-    them directly (no copies on the hot path), so a unit changes them in place
-    and never replaces the lists.
+    lists of floats in declaration order, owned by the unit for its whole
+    life: a unit derives from :class:`PortedUnit`, whose ``inputs`` and
+    ``outputs`` are bound once and can never be rebound (assigning to them
+    copies the values into the same list). So the FMU layer holds the lists
+    themselves (no copies, no look-up on the hot path) without any check.
+``U.IN`` / ``U.OUT``
+    named positions of the ports, generated from ``INPUTS`` and ``OUTPUTS``
+    by :func:`port_index` (``u.outputs[U.OUT.F]``), so an index can never go
+    stale when a declaration changes.
 ``u.evaluate()``
     recompute ``u.outputs`` from the state and the current inputs (the FMU
     layer calls it when an input that an output depends on was set, so a
@@ -41,12 +47,18 @@ Protocol of a unit class ``U``:
     exactly, so a master can roll back a step.
 """
 
+import enum
+import functools
 import math
-
-INF = math.inf
 from dataclasses import dataclass
+from operator import attrgetter
 
 from shockfmu.errors import ParameterError
+# The SI base-unit exponents of every unit symbol a unit may use: one table, in the bottom
+# layer (the FMU layer writes it as UnitDefinitions, the SSP layer as ssc:Units).
+from shockfmu.units import UNITS  # noqa: F401  (re-exported)
+
+INF = math.inf
 
 
 @dataclass(frozen=True)
@@ -113,34 +125,6 @@ class Var:
         return None
 
 
-# SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of every unit symbol a
-# unit may use; the FMU layer writes them as UnitDefinitions.
-UNITS = {
-    "1": {},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "s": {"s": 1},
-    "Hz": {"s": -1},
-    "kg": {"kg": 1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "W": {"kg": 1, "m": 2, "s": -3},
-    "J": {"kg": 1, "m": 2, "s": -2},
-    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
-    "A": {"A": 1},
-    "ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
-    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
-    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad": {"rad": 1},
-    "m/rad": {"m": 1, "rad": -1},
-    "N.s.ohm/m": {"kg": 2, "m": 2, "s": -4, "A": -2},
-}
 
 
 def check_parameters(spec, values):
@@ -209,3 +193,160 @@ def check_inputs(spec, values, t):
         return var.check(v, f" at t = {t:.6g} s") or (
             f"{var.name} = {v!r} at t = {t:.6g} s: inadmissible")
     return None
+
+
+@functools.lru_cache(maxsize=None)
+def _index_enum(name, names):
+    return enum.IntEnum(name, [(n, k) for k, n in enumerate(names)])
+
+
+def port_index(variables, name="Ports"):
+    """Named positions of a tuple of :class:`Var`: the one source of port indices.
+
+    Parameters
+    ----------
+    variables : tuple of Var
+        A unit's ``INPUTS`` or ``OUTPUTS`` (or any declaration tuple).
+    name : str
+        Name of the generated class (shown in its ``repr``).
+
+    Returns
+    -------
+    enum.IntEnum
+        One member per variable, valued its position: ``IX.F == 0``,
+        ``IX["F"] == 0``, ``list(IX)`` in declaration order. Equal
+        declarations give the same class.
+
+    Raises
+    ------
+    ParameterError
+        When a name is declared twice.
+
+    Examples
+    --------
+    >>> IX = port_index((Var("x", "m", "extension"), Var("v", "m/s", "rate")), "AbsorberIn")
+    >>> IX.v, IX["x"], [m.name for m in IX]
+    (<AbsorberIn.v: 1>, <AbsorberIn.x: 0>, ['x', 'v'])
+    >>> [0.0, 0.25][IX.v]
+    0.25
+    """
+    names = tuple(v.name for v in variables)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ParameterError(f"{name}: port names declared twice: {twice}")
+    return _index_enum(name, names)
+
+
+def expect_order(index, *names):
+    """Check that ``names`` are the first ports of ``index``, in this order.
+
+    For the hot paths that unpack a whole port list (``z_r, dz_r, F =
+    self.inputs``) or write it in one slice: called once at import, next to
+    that code, it turns a reordered declaration into an error at import
+    instead of values silently read or written in the wrong place.
+
+    Parameters
+    ----------
+    index : enum.IntEnum
+        A port index from :func:`port_index` (``U.IN``, ``U.OUT``).
+    *names : str
+        The port names the code reads or writes by position, from position 0.
+
+    Returns
+    -------
+    int
+        ``len(names)`` (the end of the slice the code may write).
+
+    Raises
+    ------
+    ParameterError
+        Naming the declared order when it differs.
+
+    Examples
+    --------
+    >>> IX = port_index((Var("x", "m", "extension"), Var("v", "m/s", "rate")), "AbsorberIn")
+    >>> expect_order(IX, "x", "v")
+    2
+    >>> expect_order(IX, "v", "x")
+    Traceback (most recent call last):
+    ...
+    shockfmu.errors.ParameterError: AbsorberIn: the code reads or writes the ports ('v', 'x') by position, but they are declared as ('x', 'v')
+    """
+    declared = tuple(m.name for m in index)[:len(names)]
+    if declared != names:
+        raise ParameterError(f"{index.__name__}: the code reads or writes the ports {names} by "
+                             f"position, but they are declared as {declared}")
+    return len(names)
+
+
+class _PortNames:
+    """Class attribute ``IN``/``OUT``: :func:`port_index` of the class's own declaration."""
+
+    def __init__(self, declaration, suffix):
+        self.declaration = declaration
+        self.suffix = suffix
+        self._cache = {}  # class -> (its declaration tuple, the generated index)
+
+    def __get__(self, obj, cls):
+        decl = getattr(cls, self.declaration)
+        hit = self._cache.get(cls)
+        if hit is None or hit[0] is not decl:  # a new declaration: generate again
+            hit = self._cache[cls] = (decl, port_index(decl, cls.__name__ + self.suffix))
+        return hit[1]
+
+
+def _fixed_list(slot, what):
+    """Property ``inputs``/``outputs``: a list bound once; assigning copies into it.
+
+    The list lives in the plain attribute ``slot``, set with ``setattr`` (the
+    instance's ``__dict__`` is never touched, which would slow every attribute
+    of the unit down); the getter is C-level (``operator.attrgetter``).
+    """
+
+    def assign(self, values):
+        current = getattr(self, slot, None)
+        values = list(values)
+        if current is None:  # the first binding, in the unit's __init__
+            setattr(self, slot, values)
+        elif len(values) != len(current):
+            raise ParameterError(f"{type(self).__name__}.{what}: {len(values)} values for "
+                                 f"{len(current)} ports")
+        else:
+            current[:] = values
+
+    def refuse(self):
+        raise AttributeError(f"{type(self).__name__}.{what}: a unit's port list stays bound")
+
+    return property(attrgetter(slot), assign, refuse,
+                    doc=f"The unit's {what} in declaration order (one list for its life).")
+
+
+class PortedUnit:
+    """Base of every unit: fixed port lists and generated port indices.
+
+    ``inputs`` and ``outputs`` are created by the first assignment (in the
+    unit's ``__init__``) and never rebound: a later ``u.inputs = values``
+    copies ``values`` into the same list (and refuses another length). A
+    host may therefore keep the lists themselves. ``IN`` and ``OUT`` are the
+    :func:`port_index` of the class's ``INPUTS`` and ``OUTPUTS``.
+
+    Examples
+    --------
+    >>> class Gain(PortedUnit):
+    ...     INPUTS = (Var("u", "1", "input"),)
+    ...     OUTPUTS = (Var("y", "1", "output"),)
+    ...     def __init__(self):
+    ...         self.inputs = [0.0]
+    ...         self.outputs = [0.0]
+    >>> g = Gain(); held = g.outputs
+    >>> g.outputs = [2.0]
+    >>> held is g.outputs, held[Gain.OUT.y]
+    (True, 2.0)
+    """
+
+    INPUTS = ()
+    OUTPUTS = ()
+    IN = _PortNames("INPUTS", "In")
+    OUT = _PortNames("OUTPUTS", "Out")
+    inputs = _fixed_list("_port_inputs", "inputs")
+    outputs = _fixed_list("_port_outputs", "outputs")

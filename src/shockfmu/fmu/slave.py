@@ -103,6 +103,16 @@ def string_parameters(unit):
 
     Each entry of ``STRING_PARAMETERS`` is ``(name, description)`` or
     ``(name, description, start)``; the start defaults to ``""``.
+
+    Parameters
+    ----------
+    unit : type
+        A unit class of ``shockfmu.physics`` or ``quarter_car``.
+
+    Returns
+    -------
+    tuple of (str, str, str)
+        ``(name, description, start)`` of each string parameter, in declaration order.
     """
     out = []
     for entry in getattr(unit, "STRING_PARAMETERS", ()):
@@ -120,6 +130,16 @@ def integer_parameters(unit):
     an FMI Integer parameter passed to the constructor as ``int``. A plain
     string entry only marks a Real parameter of ``PARAMETERS`` as
     integer-valued (the unit checks it); it stays a Real and is skipped here.
+
+    Parameters
+    ----------
+    unit : type
+        A unit class of ``shockfmu.physics`` or ``quarter_car``.
+
+    Returns
+    -------
+    tuple of (str, str, int, int or None, int or None)
+        ``(name, description, start, min, max)`` of each Integer parameter.
     """
     out = []
     for entry in getattr(unit, "INTEGER_PARAMETERS", ()):
@@ -133,7 +153,19 @@ def integer_parameters(unit):
 
 
 def layout(unit):
-    """Every FMI variable of ``unit`` as :class:`Variable`, in value-reference order."""
+    """Every FMI variable of ``unit`` as :class:`Variable`, in value-reference order.
+
+    Parameters
+    ----------
+    unit : type
+        A unit class of ``shockfmu.physics`` or ``quarter_car``.
+
+    Returns
+    -------
+    list of Variable
+        Parameters (Real, Integer, String), inputs, outputs and locals; the position in
+        the list is the value reference.
+    """
     rows = []
 
     def add(kind, typ, name, description, unit_symbol, start, lo, hi, depends_on, index):
@@ -328,6 +360,18 @@ class UnitSlave(Fmi2Slave):
     # get_real/set_real are the hot path: one table look-up and one C-level
     # call per variable, no per-call allocation beyond the returned list.
     def get_real(self, vrs):
+        """Values of Real variables (``fmi2GetReal``).
+
+        Parameters
+        ----------
+        vrs : list of int
+            Value references.
+
+        Returns
+        -------
+        list of float
+            The values, each in its variable's declared unit [as declared].
+        """
         if self._stale:
             self._refresh(vrs)
         g = self._rget
@@ -336,6 +380,17 @@ class UnitSlave(Fmi2Slave):
         return [g[vr]() for vr in vrs]
 
     def set_real(self, vrs, values):
+        """Set Real variables (``fmi2SetReal``); a value outside its range is refused.
+
+        A refused value is logged with its name and value, and the next step fails.
+
+        Parameters
+        ----------
+        vrs : list of int
+            Value references.
+        values : list of float
+            The values, each in its variable's declared unit [as declared].
+        """
         s = self._rset
         lo, hi = self._lo, self._hi
         refused = self._refused
@@ -464,12 +519,40 @@ class UnitSlave(Fmi2Slave):
 
     # --- lifecycle ------------------------------------------------------------
     def setup_experiment(self, start_time=0.0, stop_time=None, tolerance=None):
+        """Keep the start time (``fmi2SetupExperiment``).
+
+        Parameters
+        ----------
+        start_time : float
+            Start time of the simulation [s].
+        stop_time : float or None
+            Stop time [s]; not used (the unit has no end).
+        tolerance : float or None
+            Tolerance [-]; not used (fixed step).
+        """
         self._start_time = float(start_time)
 
     def enter_initialization_mode(self, *args):
+        """Enter initialisation mode (``fmi2EnterInitializationMode``); nothing to do.
+
+        Parameters
+        ----------
+        *args : tuple
+            Whatever pythonfmu passes; not used.
+        """
         pass
 
     def exit_initialization_mode(self, *args):
+        """Build the core from the parameters and evaluate its outputs at the start time.
+
+        Refused parameters are logged as an error naming them (the front returns
+        ``fmi2Error``) and every later step fails.
+
+        Parameters
+        ----------
+        *args : tuple
+            Whatever pythonfmu passes; not used.
+        """
         msg = self._build_core()
         self._initialized = True
         self._problem = msg
@@ -535,7 +618,7 @@ class UnitSlave(Fmi2Slave):
         return False
 
     def terminate(self):
-        pass
+        """End the simulation (``fmi2Terminate``); the core holds nothing to release."""
 
     # --- FMU state ------------------------------------------------------------
     def _get_fmu_state(self):

@@ -91,24 +91,6 @@ def driven_mass_ch2(J_G, J_m, k_h, r_pinion, eta, k_b=1.0):
     float
         ``m_1 = (J_G + J_m k_h^2 k_b^2) / (r^2 eta)`` [kg].
 
-    Parameters
-    ----------
-    J_G : float
-        Inertia of the gears on the pinion side [kg m^2].
-    J_m : float
-        Inertia of rotor and gearhead on the motor side [kg m^2].
-    k_h : float
-        Gearhead ratio [-].
-    r_pinion : float
-        Pinion radius [m].
-    eta : float
-        Transmission efficiency [-].
-
-    Returns
-    -------
-    float
-        Equivalent mass at the rack [kg].
-
     Examples
     --------
     >>> round(driven_mass_ch2(2.0e-4, 1.45e-4, 9.0, 0.0075, 0.85), 2)

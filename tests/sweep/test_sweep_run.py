@@ -165,3 +165,30 @@ def test_reused_fmus_give_the_fresh_masters_metrics():
     assert a["status"] == b["status"] == "ok"
     assert {m: b[m] for m in spec.metrics} == {m: fresh[m] for m in spec.metrics}
     assert a["P_avg"] != b["P_avg"]
+
+
+def test_kept_fmus_are_unpacked_within_the_archive_budget(tmp_path, monkeypatch):
+    # The worker's kept extractions share the archive budget of a run (issue 10 item 6):
+    # with all but 1000 bytes of it already taken, the next FMU is refused before anything
+    # is written, and the run is a failed row naming the limit.
+    from shockfmu.ssp import _archive
+    from shockfmu.ssp.ssd import read_ssd
+    from shockfmu.sweep import run as run_mod
+
+    monkeypatch.setattr(run_mod, "_POOL", {})  # a reusing pool that has extracted nothing yet
+    monkeypatch.setitem(run_mod._WORKER_DIR, "dir", str(tmp_path))
+    monkeypatch.setitem(run_mod._KEPT, "bytes", _archive.MAX_UNPACKED_BYTES - 1000)
+    spec = load_sweep(SMOKE)
+    spec.stop_time = 0.1
+    plugin = SweepPlugin(read_ssd(spec.system), spec)
+    plugin.setup(None)
+    r = spec.runs()[0]
+    row = plugin.run(r.index, r.run_id, r.values, r.start_values)
+    assert row["status"] == "failed"
+    assert "CouplingError: cannot unpack the FMU" in row["error"]
+    assert "(limit 1000 bytes in all): refused before unpacking" in row["error"]
+    assert not list(tmp_path.glob("shockfmu-sweep-*"))  # nothing left unpacked
+    # Within the budget, the same run unpacks and counts what it kept.
+    monkeypatch.setitem(run_mod._KEPT, "bytes", 0)
+    assert plugin.run(r.index, r.run_id, r.values, r.start_values)["status"] == "ok"
+    assert run_mod._KEPT["bytes"] > 0

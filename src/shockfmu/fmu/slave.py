@@ -182,22 +182,44 @@ def _dedupe_sys_path(entry):
         sys.path[:] = [p for i, p in enumerate(sys.path) if p != entry or i == first]
 
 
-def _hold_module_globals(module_name):
-    """Keep one more reference to the globals of the slave script module.
+def _hold_module_globals(namespace):
+    """Decorator of the generated slave class: one class per module, its globals held.
 
-    pythonfmu 0.7's loader re-executes the slave script at every
-    instantiation (which defines the slave class again, so this runs) and then
-    releases a reference to the module's globals that it does not own. Without
-    this extra reference the script module's namespace is freed after the
-    first instance and the next instantiation crashes the process. The
-    references are kept in the namespace itself, which lives as long as the
-    module; with a loader that does not over-release, they cost 8 bytes per
-    instantiation.
+    pythonfmu 0.7's ``fmi2Instantiate`` imports the slave script module, runs
+    the script again with the module's dict as globals and a fresh dict as
+    locals, takes the class of the module (not the new one) and then releases
+    one reference to the module's dict that it never took: without one more
+    reference the dict is freed after the first instance and the next
+    ``fmi2Instantiate`` crashes the process. It also keeps, for good, a list
+    of the ``__mro__`` of every class it finds in those locals, so a class
+    defined anew at each instantiation (about 2.5 KB) was never freed.
+
+    When the script runs again (its class name is already in ``namespace``),
+    the decorator takes exactly that one reference, through the C API so that
+    nothing grows per instance, and gives back the module's class: the new one
+    is garbage at once and the locals hold only the class pythonfmu uses.
+
+    Parameters
+    ----------
+    namespace : dict
+        The globals of the slave script module (``globals()``).
+
+    Returns
+    -------
+    callable
+        Class decorator: the module's class when there is one, else the
+        decorated class (the import that defines it).
     """
-    module = sys.modules.get(module_name)
-    if module is not None:
-        namespace = vars(module)
-        namespace.setdefault("_pythonfmu_globals_refs", []).append(namespace)
+    import ctypes
+
+    def one_class(cls):
+        existing = namespace.get(cls.__name__)
+        if existing is None:
+            return cls
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
+        return existing
+
+    return one_class
 
 
 class UnitSlave(Fmi2Slave):
@@ -210,10 +232,6 @@ class UnitSlave(Fmi2Slave):
     #: The unit class (protocol of :mod:`shockfmu.physics.unit`).
     UNIT = None
     author = "shockfmu"
-
-    def __init_subclass__(cls, **kwargs):
-        super().__init_subclass__(**kwargs)
-        _hold_module_globals(cls.__module__)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -25,7 +25,18 @@ __all__ = ["build_parser", "main"]
 
 
 def build_parser(prog="shockfmu sweep"):
-    """The argument parser of ``shockfmu sweep``."""
+    """The argument parser of ``shockfmu sweep``.
+
+    Parameters
+    ----------
+    prog : str
+        Program name shown in the usage line.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of the sweep command's arguments.
+    """
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     ap.add_argument("sweep", nargs="?", type=Path, help="sweep file (TOML)")
     ap.add_argument("--workers", type=int, help="worker processes of the local cluster "
@@ -52,6 +63,11 @@ def _plot(out_dir):
 
 def main(argv=None):
     """Run ``shockfmu sweep`` with the arguments ``argv``; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``shockfmu sweep`` (default: ``sys.argv[1:]``).
 
     Returns
     -------

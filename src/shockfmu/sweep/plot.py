@@ -35,12 +35,15 @@ def pareto_front(points, maximize):
     Parameters
     ----------
     points : array_like, shape (n, k)
+        One row per point, one column per objective, each in its own unit
+        (a mask does not depend on them) [-].
     maximize : sequence of bool, length k
         Per column: larger is better (``True``) or smaller is better.
 
     Returns
     -------
     ndarray of bool, shape (n,)
+        ``True`` for the points on the front (a mask, no unit) [-].
 
     Examples
     --------
@@ -79,6 +82,18 @@ def _meta(out_dir, table):
 def designs(table, params, conditions, metrics):
     """Design -> mean metrics over its conditions (only designs whose runs all succeeded).
 
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The runs, as :func:`shockfmu.sweep.store.read_runs` gives them.
+    params : list of str
+        Swept parameters (``unit.variable``).
+    conditions : list of str
+        The swept parameters that are operating conditions, not design choices:
+        a design's metrics are averaged over them.
+    metrics : list of str
+        Metric columns to average.
+
     Returns
     -------
     list of dict
@@ -105,6 +120,13 @@ def designs(table, params, conditions, metrics):
 
 def best_designs(out_dir, top=10):
     """The Pareto-optimal designs (power, comfort, tire load), by power, as a text table.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Results folder of a sweep.
+    top : int
+        At most this many designs.
 
     Returns
     -------
@@ -146,6 +168,11 @@ def _log_axis(values):
 
 def plot_sweep(out_dir):
     """Draw ``pareto.png`` and ``parameters.png`` and write ``best.md`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Results folder of a sweep; the plots and the table are written there.
 
     Returns
     -------

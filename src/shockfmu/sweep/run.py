@@ -75,8 +75,6 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
     saved = master_mod.FMUPool
     if reuse_fmus:
         if "class" not in _POOL:
-            from fmpy import extract
-
             class ReusingPool(saved):
                 """An FMU pool whose extracted files outlive it (one per process)."""
 
@@ -87,11 +85,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
                     key = (os.path.realpath(source), st.st_size, st.st_mtime_ns)
                     d = self.extracted.get(key)
                     if d is None:
-                        import tempfile
-
-                        root = Path(_WORKER_DIR.get("dir") or _local_dir())
-                        d = extract(source, unzipdir=tempfile.mkdtemp(
-                            prefix="shockfmu-sweep-", dir=root))
+                        d = _unpack_kept(source)
                         with_module = Path(d) / "resources" / "slavemodule.txt"
                         if with_module.is_file():  # as FMUPool: no stale module shadows it
                             sys.modules.pop(with_module.read_text().strip(), None)
@@ -122,6 +116,30 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
 
 
 _WORKER_DIR = {}  # "dir": where this process keeps FMU files (a dask worker's directory)
+_KEPT = {"bytes": 0}  # declared size of every FMU this process keeps unpacked [bytes]
+
+
+def _unpack_kept(source):
+    """Unpack the FMU ``source`` for the rest of the process: checked, within the budget.
+
+    The members are checked as the master checks them, and all the FMUs a
+    process keeps unpacked share one budget (``MAX_UNPACKED_BYTES``), the
+    budget of one run: a sweep's runs all use the same few FMUs.
+    """
+    import shutil
+    import tempfile
+
+    from shockfmu.errors import CouplingError, SSPError
+    from shockfmu.ssp._archive import MAX_UNPACKED_BYTES, unpack_fmu
+
+    root = Path(_WORKER_DIR.get("dir") or _local_dir())
+    d = tempfile.mkdtemp(prefix="shockfmu-sweep-", dir=root)
+    try:
+        _KEPT["bytes"] += unpack_fmu(source, d, MAX_UNPACKED_BYTES - _KEPT["bytes"])
+    except SSPError as exc:
+        shutil.rmtree(d, ignore_errors=True)
+        raise CouplingError(f"cannot unpack the FMU: {exc}") from None
+    return d
 _RUN_LOCK = threading.Lock()  # one co-simulation per process: FMUs share the interpreter
 
 
@@ -165,7 +183,14 @@ class SweepPlugin(WorkerPlugin):
         self.address = "local"
 
     def setup(self, worker=None):
-        """Materialise the FMU files on this worker (once)."""
+        """Materialise the FMU files on this worker (once).
+
+        Parameters
+        ----------
+        worker : distributed.Worker, optional
+            The worker (its ``local_directory`` holds the files); ``None`` in
+            a plain process (a temporary folder, removed at exit).
+        """
         root = Path(getattr(worker, "local_directory", None) or _local_dir())
         _WORKER_DIR.setdefault("dir", str(root))
         system = copy.deepcopy(self.system)
@@ -183,10 +208,35 @@ class SweepPlugin(WorkerPlugin):
         self.address = getattr(worker, "address", "local")
 
     def teardown(self, worker=None):
-        """Nothing to undo: the worker's directory goes with the worker."""
+        """Nothing to undo: the worker's directory goes with the worker.
+
+        Parameters
+        ----------
+        worker : distributed.Worker, optional
+            The worker the plugin leaves.
+        """
 
     def run(self, index, rid, values, start_values):
-        """One run: the row of the results table (never raises for a failed run)."""
+        """One run: the row of the results table (never raises for a failed run).
+
+        Parameters
+        ----------
+        index : int
+            Position of the run in the sweep.
+        rid : str
+            Its ``run_id``.
+        values : dict
+            Swept parameter -> value in the sweep file's unit (for the row).
+        start_values : dict
+            ``unit.variable`` -> start value in the FMU's unit, swept and fixed.
+
+        Returns
+        -------
+        dict
+            The row: ``run_id``, ``index``, the swept values, the metrics,
+            ``status`` (``"ok"`` / ``"failed"``), ``error``, ``wall_time`` [s]
+            and ``worker``.
+        """
         if self.worker_system is None:
             self.setup(None)
         row = {"run_id": rid, "index": index, **values, "worker": self.address}
@@ -253,6 +303,11 @@ class Progress:
         Default ``sys.stderr``; redrawn in place on a terminal, else a line
         every ``every`` seconds.
     enabled : bool
+        Draw at all (``False``: only count).
+    every : float
+        Seconds between lines when ``stream`` is not a terminal [s].
+    width : int
+        Characters of the bar.
     """
 
     def __init__(self, total, skipped=0, stream=None, enabled=True, every=10.0, width=24):
@@ -270,7 +325,14 @@ class Progress:
         return self.ok + self.failed
 
     def line(self):
-        """The progress text."""
+        """The progress text.
+
+        Returns
+        -------
+        str
+            Bar, runs done of the total (ok, failed, done before), runs per
+            second, elapsed time and estimated time left.
+        """
         elapsed = time.perf_counter() - self.t0
         rate = self.done / elapsed if elapsed > 0 else 0.0
         left = self.total - self.done
@@ -283,7 +345,15 @@ class Progress:
                 + f"), {rate:.3g} runs/s, {elapsed:.0f} s elapsed, ETA {eta}")
 
     def update(self, ok=0, failed=0):
-        """Count finished runs and redraw."""
+        """Count finished runs and redraw.
+
+        Parameters
+        ----------
+        ok : int
+            Runs that just succeeded.
+        failed : int
+            Runs that just failed.
+        """
         self.ok += ok
         self.failed += failed
         if not self.enabled:
@@ -340,11 +410,34 @@ class SweepOutcome:
         return n / self.wall_time if self.wall_time > 0 else _NAN
 
     def format(self):
-        """One line for the terminal."""
+        """One line for the terminal.
+
+        Returns
+        -------
+        str
+            Runs done (ok, failed), wall time, throughput, runs found done,
+            the sweep's size and the results file.
+        """
         head = "sweep interrupted" if self.interrupted else "sweep done"
         return (f"{head}: {self.ok + self.failed} runs ({self.ok} ok, {self.failed} failed) "
                 f"in {self.wall_time:.3g} s ({self.throughput:.3g} runs/s), {self.skipped} "
                 f"already done, {self.total} in the sweep; results: {self.results}")
+
+
+# Settings of the local cluster's processes. dask's defaults sample every worker's stacks
+# every 10 ms for its dashboard profile, check the event loop every 20 ms and the memory
+# every 100 ms, and take system statistics every 500 ms. A run holds the worker's GIL for
+# its whole length, so each of these wakes up against it: measured on the MMR quarter car
+# (benchmarks/bench_sweep.py), the worker's own threads took 3 % of the sweep's wall time
+# and the client's process (scheduler and nanny) another 3 %; with these settings 0.7 % and
+# 1.5 %. The memory monitor still acts, once a second. Nothing here changes a result.
+SWEEP_DASK_CONFIG = {
+    "distributed.scheduler.allowed-failures": 1,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 
 
 def local_cluster(workers):
@@ -352,7 +445,19 @@ def local_cluster(workers):
 
     A task is retried once when its worker dies (``allowed-failures = 1``):
     a worker killed from outside costs the run a second try, an FMU that
-    crashes its process is recorded as failed after two tries.
+    crashes its process is recorded as failed after two tries.  The
+    processes run with :data:`SWEEP_DASK_CONFIG` (no stack sampling, fewer
+    monitoring wake-ups).
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes, one thread each (>= 1).
+
+    Returns
+    -------
+    distributed.LocalCluster
+        Started; the caller closes it.
     """
     import logging
 
@@ -361,7 +466,7 @@ def local_cluster(workers):
 
     if not isinstance(workers, int) or workers < 1:
         raise ParameterError(f"workers = {workers!r}: must be an integer >= 1")
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    with dask.config.set(SWEEP_DASK_CONFIG):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             host="127.0.0.1", dashboard_address=None,
                             # No dashboard; the scheduler's HTTP routes on a free port of
@@ -378,7 +483,9 @@ def run_sweep(spec, out_dir, workers=None, scheduler=None, client=None, progress
     Parameters
     ----------
     spec : shockfmu.sweep.spec.SweepSpec
+        The sweep, as :func:`shockfmu.sweep.spec.load_sweep` reads it.
     out_dir : str or Path
+        Results folder (``runs.parquet``, ``runs.parts/``, ``sweep.json``).
     workers : int, optional
         Worker processes of the local cluster (default: the CPUs available).
     scheduler : str, optional
@@ -393,10 +500,13 @@ def run_sweep(spec, out_dir, workers=None, scheduler=None, client=None, progress
     on_rows : callable, optional
         Called with the list of rows of each finished batch, after they
         are on disk.
+    stream : file, optional
+        Where the progress bar goes (default ``sys.stderr``).
 
     Returns
     -------
     SweepOutcome
+        Runs done, skipped, failed, the wall time and the results file.
     """
     from distributed import Client, as_completed
 
@@ -483,7 +593,23 @@ def _row_of(future, run, spec):
 
 
 def check_scheduler(address):
-    """Refuse an address that is not ``tcp://``, ``tls://``, ``ucx://`` or ``inproc://``."""
+    """Refuse an address that does not name a protocol (``tcp://host:8786``).
+
+    Parameters
+    ----------
+    address : str
+        The ``--scheduler`` argument.
+
+    Returns
+    -------
+    str
+        ``address``, unchanged.
+
+    Raises
+    ------
+    ShockFMUError
+        When it is not a string with ``://``.
+    """
     if not isinstance(address, str) or "://" not in address:
         raise ShockFMUError(f"--scheduler {address!r}: expected an address like "
                             "tcp://host:8786")

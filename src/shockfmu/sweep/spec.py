@@ -220,7 +220,13 @@ class SweepSpec:
                 "options": {k: self.options[k] for k in sorted(self.options)}}
 
     def units(self):
-        """Column -> unit of the results table (parameters and metrics)."""
+        """Column -> unit of the results table (parameters and metrics).
+
+        Returns
+        -------
+        dict
+            Column name -> unit text (``"1"`` for a number without unit).
+        """
         out = {p.name: p.unit or "1" for p in self.parameters}
         out.update({m: METRICS[m][0] for m in self.metrics})
         return out
@@ -237,6 +243,7 @@ def run_id(start_values):
     Returns
     -------
     str
+        16 lower-case hex digits.
 
     Examples
     --------
@@ -260,10 +267,12 @@ def load_sweep(path):
     Parameters
     ----------
     path : str or Path
+        The sweep file (TOML); a relative system path in it is relative to it.
 
     Returns
     -------
     SweepSpec
+        The checked sweep.
 
     Raises
     ------
@@ -385,7 +394,13 @@ def load_sweep(path):
 
 
 def ensure_fmus(system):
-    """Build the stale shockfmu FMUs a system names in the default FMU folder."""
+    """Build the stale shockfmu FMUs a system names in the default FMU folder.
+
+    Parameters
+    ----------
+    system : shockfmu.ssp.model.System
+        The sweep's system; FMUs elsewhere than the default folder are left alone.
+    """
     from shockfmu.fmu import registry
     from shockfmu.fmu.build import default_fmu_dir, ensure_built
 

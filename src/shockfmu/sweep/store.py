@@ -130,7 +130,13 @@ class RunStore:
             tmp.unlink(missing_ok=True)
 
     def finished(self):
-        """``run_id -> status`` of every row already written."""
+        """``run_id -> status`` of every row already written.
+
+        Returns
+        -------
+        dict
+            ``run_id`` -> ``"ok"`` or ``"failed"`` (empty when nothing is written yet).
+        """
         try:
             table = read_runs(self.out_dir)
         except ParameterError:
@@ -138,7 +144,19 @@ class RunStore:
         return dict(zip(table.column("run_id").to_pylist(), table.column("status").to_pylist()))
 
     def append(self, rows):
-        """Write ``rows`` (dicts with the schema's columns) as one part file, atomically."""
+        """Write ``rows`` (dicts with the schema's columns) as one part file, atomically.
+
+        Parameters
+        ----------
+        rows : list of dict
+            Rows as :meth:`SweepPlugin.run <shockfmu.sweep.run.SweepPlugin.run>`
+            returns them; missing columns are null.
+
+        Returns
+        -------
+        Path or None
+            The part file written (``None`` for no rows).
+        """
         if not rows:
             return None
         self.parts.mkdir(parents=True, exist_ok=True)
@@ -152,7 +170,13 @@ class RunStore:
         return path
 
     def consolidate(self):
-        """Merge ``runs.parquet`` and the parts into ``runs.parquet``; remove the parts."""
+        """Merge ``runs.parquet`` and the parts into ``runs.parquet``; remove the parts.
+
+        Returns
+        -------
+        Path or None
+            ``DIR/runs.parquet`` (``None`` when there is nothing to merge).
+        """
         files = _files(self.out_dir)
         if not files:
             return None

@@ -58,10 +58,8 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
         (``algorithm``, ``coupling``).
     reuse_fmus : bool
         Keep each FMU extracted (and its Python slave code imported) in this
-        process for the next run, instead of extracting it again.  The master
-        makes its FMU pool inside ``run()``; the adapter swaps in a pool that
-        keeps the extraction for the duration of the call (a ``pool``
-        argument of the master would make the swap unnecessary).
+        process for the next run, instead of extracting it again (the master
+        is given a pool that keeps the extraction).
 
     Returns
     -------
@@ -69,15 +67,16 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
         Every metric of :data:`shockfmu.sweep.spec.METRICS` (NaN when the
         system has no such signal).
     """
-    from shockfmu.cosim import master as master_mod
+    from shockfmu.cosim.fmi import FMUPool
+    from shockfmu.cosim.master import Master
 
     options = dict(options or {})
-    saved = master_mod.FMUPool
+    pool = None
     if reuse_fmus:
         if "class" not in _POOL:
             from fmpy import extract
 
-            class ReusingPool(saved):
+            class ReusingPool(FMUPool):
                 """An FMU pool whose extracted files outlive it (one per process)."""
 
                 extracted = {}
@@ -99,11 +98,8 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
                     return d  # not in self._dirs: close() frees instances, keeps files
 
             _POOL["class"] = ReusingPool
-        master_mod.FMUPool = _POOL["class"]
-    try:
-        result = master_mod.Master(system, step=step, **options).run(stop_time, progress=False)
-    finally:
-        master_mod.FMUPool = saved
+        pool = _POOL["class"]()
+    result = Master(system, step=step, pool=pool, **options).run(stop_time, progress=False)
     s = result.summary(settle=settle)
 
     def largest(values):

@@ -1,0 +1,248 @@
+"""Explicit coupling: Gauss-Seidel and Jacobi macro steps with held (extrapolated) inputs.
+
+One macro step ``t_k -> t_k + h``:
+
+1. *Gauss-Seidel*: the units step one after the other in the graph's order;
+   an input from a unit that has already stepped gets that unit's new value
+   (``p = 0``) or the step mean of the polynomial through its new and old
+   values; an input from a unit not yet stepped gets the step mean of the
+   extrapolating polynomial of order ``p``
+   (:mod:`shockfmu.cosim.extrapolation`).  *Jacobi*: every input is
+   extrapolated from ``t_k`` and earlier, then every unit steps.
+2. Consistency at ``t_{k+1}``: feed-through outputs are brought to the
+   inputs at ``t_{k+1}`` and algebraic loops solved
+   (:meth:`shockfmu.cosim.plan.Plan.sweep`).
+
+With ``p = 0`` and no loop one ordered pass replaces the repeated sweep
+(:meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`); the pass calls the
+same kernels as the general step.
+"""
+
+from __future__ import annotations
+
+from shockfmu.cosim.extrapolation import hold_weights
+
+__all__ = ["ExplicitStepper"]
+
+WEIGHT_CACHE_SIZE = 64
+"""Hold-weight sets kept (one per step size and history spacing); a variable step
+makes new ones, so the cache is cleared beyond this."""
+
+
+class ExplicitStepper:
+    """Fixed-order explicit macro steps of a plan.
+
+    Parameters
+    ----------
+    plan : shockfmu.cosim.plan.Plan
+        The compiled plan.
+    algorithm : {"gauss-seidel", "jacobi", "adaptive"}
+        ``"adaptive"`` steps as Gauss-Seidel.
+    extrapolation : int
+        Order ``p`` of the held inputs (0, 1, 2).
+    can_roll_back : bool
+        Whether every unit can save and restore its state (the start-up
+        correction of ``p > 0`` needs it).
+    """
+
+    def __init__(self, plan, algorithm, extrapolation, can_roll_back):
+        self.plan = plan
+        self.jacobi = algorithm == "jacobi"
+        self.p = int(extrapolation)
+        self.can_roll_back = can_roll_back
+        self.end = None  # predicted end values during a start-up correction
+        self._wcache = {}
+        self.simple = self.p == 0 and not plan.loops
+        self.ft_order = plan.feedthrough_order() if self.simple else []
+
+    def fixed_step(self):
+        """The step function of a fixed-step run: ``f(t, h)``.
+
+        Returns
+        -------
+        callable
+            :meth:`simple_step` when ``p = 0`` and there is no loop, else
+            :meth:`step`.
+        """
+        return self.simple_step if self.simple else self.step
+
+    # ------------------------------------------------------------- weights
+    def weights(self, h):
+        """Hold weights for this step: ``(p_eff, extrapolating, interpolating)``.
+
+        During a start-up correction (:attr:`end` set) the "extrapolating"
+        weights interpolate through the predicted end values as well.
+
+        Parameters
+        ----------
+        h : float
+            Step size [s].
+
+        Returns
+        -------
+        tuple
+            Effective order and two triples of weights [-].
+        """
+        plan = self.plan
+        corrector = self.end is not None
+        n_past = len(plan.history_t)
+        p = min(self.p, n_past if corrector else n_past - 1)
+        if p <= 0:
+            return 0, (1.0, 0.0, 0.0), (1.0, 0.0, 0.0)
+        tk = plan.history_t[0]
+        past = [tj - tk for tj in plan.history_t[: p + 1]]
+        key = (p, h, tuple(past), corrector)
+        w = self._wcache.get(key)
+        if w is None:
+            wi = hold_weights([h] + past[:p], h)
+            we = wi if corrector else hold_weights(past, h)
+            w = (p, tuple(we) + (0.0,) * (3 - len(we)), tuple(wi) + (0.0,) * (3 - len(wi)))
+            if len(self._wcache) > WEIGHT_CACHE_SIZE:
+                self._wcache.clear()
+            self._wcache[key] = w
+        return w
+
+    def hold(self, u, p, we, wi):
+        """Set the held input values of ``u`` for this step.
+
+        Parameters
+        ----------
+        u : shockfmu.cosim.plan.Unit
+            The unit.
+        p : int
+            Effective order (0: current source values).
+        we, wi : tuple of float
+            Extrapolating and interpolating weights [-].
+
+        Returns
+        -------
+        bool
+            Whether any input value changed.
+        """
+        plan = self.plan
+        big = plan.big
+        if p == 0:
+            return u.take(big)
+        inp = u.inp
+        H = plan.history
+        H0 = H[0]
+        H1 = H[1] if len(H) > 1 else H0
+        H2 = H[2] if len(H) > 2 else H1
+        e0, e1, e2 = we
+        i0, i1, i2 = wi
+        end = self.end
+        changed = False
+        for c in u.conns:
+            J = c.J
+            if c.earlier:
+                raw = i0 * big[J] + i1 * H0[J] + i2 * H1[J]
+            elif end is not None:
+                raw = e0 * end[J] + e1 * H0[J] + e2 * H1[J]
+            else:
+                raw = e0 * H0[J] + e1 * H1[J] + e2 * H2[J]
+            val = c.apply(raw)
+            if val != inp[c.i]:
+                inp[c.i] = val
+                changed = True
+        return changed
+
+    # --------------------------------------------------------------- steps
+    def _gauss_seidel(self, t, h):
+        plan = self.plan
+        p, we, wi = self.weights(h)
+        t1 = t + h
+        for bunits, lp in plan.blocks:
+            for u in bunits:
+                if u.n_in and self.hold(u, p, we, wi):
+                    plan.set_inputs(u, t)
+                plan.step_unit(u, t, h)
+                if lp is None and u.ft_earlier:
+                    plan.refresh(u, u.ft_earlier, t1)
+            if lp is not None:
+                plan.solve_loop(lp, t1)
+        plan.sweep(t1, force_loops=False)
+
+    def _jacobi(self, t, h):
+        plan = self.plan
+        p, we, wi = self.weights(h)
+        for u in plan.units:
+            if u.n_in and self.hold(u, p, we, wi):
+                plan.set_inputs(u, t)
+        for u in plan.units:
+            plan.step_unit(u, t, h)
+        plan.sweep(t + h, force_loops=True)
+
+    def _one_step(self, t, h):
+        if self.jacobi:
+            self._jacobi(t, h)
+        else:
+            self._gauss_seidel(t, h)
+
+    def step(self, t, h):
+        """One macro step from ``t`` over ``h`` (any order, loops, variable ``h``).
+
+        While there are too few past values for order ``p`` (and the units
+        can roll back), the step is predicted and then repeated ``p`` times
+        with the inputs interpolated through the predicted end values, so
+        that the first steps are as accurate as the later ones.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step size [s].
+        """
+        plan = self.plan
+        plan.push_history(t, self.p)
+        if not (self.p and len(plan.history_t) <= self.p and self.can_roll_back):
+            self._one_step(t, h)
+            return
+        saved = plan.save(t)
+        try:
+            self._one_step(t, h)
+            for _ in range(self.p):
+                self.end = plan.big[:]
+                plan.restore(saved, t)
+                self._one_step(t, h)
+        finally:
+            self.end = None
+            plan.free_saved(saved)
+
+    def simple_step(self, t, h):
+        """:meth:`step` for ``p = 0`` without loops: the same kernels, one ordered pass.
+
+        *Gauss-Seidel*: an input from a unit stepped earlier gets that unit's
+        new value before this unit steps, so the feed-through outputs of a
+        unit are consistent with such inputs after its step (no
+        ``ft_earlier`` refresh); those fed by later units are brought up to
+        date in one pass in :meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`
+        at the end.  *Jacobi*: every input from ``t_k``, then every unit
+        steps, then the same pass.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step size [s].
+        """
+        plan = self.plan
+        big = plan.big
+        set_inputs, step_unit = plan.set_inputs, plan.step_unit
+        units = plan.units
+        if self.jacobi:
+            for u in units:
+                if u.n_in and u.take(big):
+                    set_inputs(u, t)
+            for u in units:
+                step_unit(u, t, h)
+        else:
+            for u in units:
+                if u.n_in and u.take(big):
+                    set_inputs(u, t)
+                step_unit(u, t, h)
+        t1 = t + h
+        refresh = plan.refresh
+        for u in self.ft_order:
+            refresh(u, u.ft_conns, t1)

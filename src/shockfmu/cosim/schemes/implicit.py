@@ -1,0 +1,199 @@
+"""Implicit coupling: every unit steps with its inputs' values at the end of the step.
+
+The unknowns ``z`` are the held values of all connected inputs; one
+evaluation ``g(z)`` steps every unit from its state at ``t`` with inputs
+``z`` (a unit whose inputs did not change keeps its step) and maps the
+outputs at ``t + h`` through the connections.  Newton on ``g(z) = z``
+(:mod:`shockfmu.cosim.newton`) with a forward-difference Jacobian (one extra
+step of the one unit that reads the perturbed input, per unknown), kept
+between steps and renewed when a Newton step does not cut the residual
+tenfold.  At convergence every output at ``t + h`` is consistent with the
+inputs at ``t + h`` and no input is lagged: an absorber's inertia force
+(``m_eq dv/dt`` from its input ``v``) is that of the step it acts in, which
+an explicit step passes on one step late.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shockfmu.cosim.newton import (RENEW_JACOBIAN, converged, fd_jacobian, max_abs,
+                                   newton_delta)
+from shockfmu.errors import CouplingError
+
+__all__ = ["IMPLICIT_MIN_DAMPING", "ImplicitStepper", "NOTES_KEPT"]
+
+IMPLICIT_MIN_DAMPING = 0.05
+"""Smallest step fraction of the backtracking line search; coarser than the loop
+solver's, since a switch inside the step can leave no descent direction at all."""
+
+STALLED_ITERATIONS = 2
+"""Newton iterations without descent, even with a fresh Jacobian, after which the step
+is taken as having no fixed point (a switch inside it)."""
+
+NOTES_KEPT = 5
+"""Unconverged steps described in the result's messages (the rest are counted)."""
+
+
+class ImplicitStepper:
+    """Implicit macro steps of a plan (fixed step, rollback by FMU state).
+
+    Parameters
+    ----------
+    plan : shockfmu.cosim.plan.Plan
+        The compiled plan.
+    """
+
+    def __init__(self, plan):
+        self.plan = plan
+        self.slots = []  # (unit, Connection) of every unknown
+        self.by_unit = []  # (unit, [positions of its inputs in z])
+        for u in plan.units:
+            if not u.n_in:
+                continue
+            ks = []
+            for c in u.conns:
+                ks.append(len(self.slots))
+                self.slots.append((u, c))
+            self.by_unit.append((u, ks))
+        self.jacobian = None
+        self.notes = []
+        missing = [u.name for u, _ in self.by_unit if not u.iface.can_get_set_state]
+        if missing:
+            raise CouplingError(
+                "coupling 'implicit' repeats steps with fmi2GetFMUstate/fmi2SetFMUstate, but "
+                "canGetAndSetFMUstate is false for " + ", ".join(map(repr, missing)))
+        plan.stats.update(coupling_evaluations=0, coupling_iterations=0,
+                          coupling_jacobians=0, coupling_unconverged=0)
+        plan.noset = 0  # units are rolled back
+
+    def targets(self):
+        """The input values the sources give now.
+
+        Returns
+        -------
+        numpy.ndarray
+            One per unknown [input units].
+        """
+        big = self.plan.big
+        return np.array([c.apply(big[c.J]) for _u, c in self.slots])
+
+    def step(self, t, h):
+        """One implicit macro step from ``t`` over ``h``.
+
+        A force that switches inside the step (a clutch engaging, Coulomb
+        friction at a reversal) can leave ``g`` without a fixed point; the
+        step then keeps the iterate with the smallest residual and is counted
+        in ``stats["coupling_unconverged"]`` (the first :data:`NOTES_KEPT`,
+        with time and input, in :attr:`notes`).
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step size [s].
+        """
+        plan = self.plan
+        stats = plan.stats
+        tol = plan.loop_tol
+        states = {}
+        stepped = set()
+        probed = set()  # units left stepped with a perturbed input by the Jacobian
+        try:
+            for u in plan.units:
+                if u.n_in:
+                    states[u.name] = u.inst.get_state(t)
+                else:  # its outputs do not depend on anything the iteration changes
+                    plan.step_unit(u, t, h)
+
+            def evaluate(z, only=None):
+                for u, ks in self.by_unit:
+                    if only is not None and u is not only:
+                        continue
+                    inp = u.inp
+                    changed = u.name not in stepped or u.name in probed
+                    probed.discard(u.name)
+                    for k in ks:
+                        val = z[k]
+                        i = self.slots[k][1].i
+                        if val != inp[i]:
+                            inp[i] = val
+                            changed = True
+                    if not changed:
+                        continue
+                    if u.name in stepped:
+                        u.inst.set_state(states[u.name], t)
+                    plan.set_inputs(u, t)
+                    plan.step_unit(u, t, h)
+                    stepped.add(u.name)
+                stats["coupling_evaluations"] += 1
+                return self.targets()
+
+            # First guess: the values at t (units without inputs are at t + h already).
+            z = self.targets()
+            z[~np.isfinite(z)] = 0.0
+            g = evaluate(z)
+            r = g - z
+            best = (max_abs(r), z)
+            fresh = self.jacobian is None
+            it = stalled = 0
+            while not converged(z, r, tol) and it < plan.loop_max_iter:
+                it += 1
+                if fresh or self.jacobian is None:
+                    def probe(zp, j):
+                        u = self.slots[j][0]  # only the unit that reads input j steps
+                        out = u.out[:]
+                        gp = evaluate(zp, only=u)
+                        u.out[:] = out  # the other columns see g(z), not this probe
+                        probed.add(u.name)
+                        return gp
+
+                    self.jacobian = fd_jacobian(probe, z, g)
+                    stats["coupling_jacobians"] += 1
+                delta = newton_delta(self.jacobian, r)
+                if delta is None:
+                    if fresh:
+                        break
+                    fresh = True
+                    continue
+                # Backtracking: a force that switches (a clutch engaging, a direction
+                # reversal) makes g only piecewise smooth.
+                norm0, lam = max_abs(r), 1.0
+                while True:
+                    zn = z + lam * delta
+                    gn = evaluate(zn)
+                    rn = gn - zn
+                    if max_abs(rn) < norm0 or lam < IMPLICIT_MIN_DAMPING:
+                        break
+                    lam *= 0.5
+                stats["coupling_iterations"] += 1
+                if not max_abs(rn) < norm0:
+                    stalled += 1
+                    if stalled >= STALLED_ITERATIONS:
+                        break
+                fresh = not max_abs(rn) < RENEW_JACOBIAN * norm0
+                z, g, r = zn, gn, rn
+                if max_abs(r) < best[0]:
+                    best = (max_abs(r), z)
+            if not converged(z, r, tol):
+                # No fixed point within the step: the held inputs cannot follow a switch
+                # inside it. Keep the best iterate, count the step and say where it was.
+                self.jacobian = None
+                z = best[1]
+                g = evaluate(z)
+                r = g - z
+                k = int(np.argmax(np.abs(r)))
+                u, c = self.slots[k]
+                stats["coupling_unconverged"] += 1
+                if stats["coupling_unconverged"] <= NOTES_KEPT:
+                    self.notes.append(
+                        f"t = {t:.9g} s: implicit coupling did not converge, kept the best "
+                        f"iterate: {u.name}.{u.in_names[c.i]} = {z[k]:.6g}, its source gives "
+                        f"{g[k]:.6g}")
+            for u in plan.units:
+                if u.keep:
+                    u.remember_step()
+        finally:
+            for name, st in states.items():
+                plan.by_name[name].inst.free_state(st)

@@ -81,6 +81,8 @@ def step_factor(err, err_prev, k, safety=SAFETY):
     0.9
     >>> step_factor(0.0, 1e-3, 0.5)  # an exact step grows by the largest factor
     5.0
+    >>> round(step_factor(1.0, 1e-2, 0.5), 3)  # the error grew a hundredfold: shrink
+    0.358
     """
     fac = (safety * max(err, ERROR_FLOOR) ** (-PROPORTIONAL * k)
            * max(err_prev, ERROR_FLOOR) ** (INTEGRAL * k))
@@ -156,7 +158,7 @@ def doubling_error(yc, yf, scale, groups, atol, tol):
     scale : numpy.ndarray
         Largest magnitude of each compared output before this step [output units].
     groups : list of numpy.ndarray
-        Scale groups (:func:`compared_outputs`).
+        Scale groups (:func:`compared_outputs`): positions in ``yc`` [-].
     atol : float
         Absolute floor [output units].
     tol : float

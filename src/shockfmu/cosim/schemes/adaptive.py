@@ -31,7 +31,7 @@ from shockfmu.cosim.plan import DISCARD
 from shockfmu.errors import CouplingError
 
 __all__ = ["ERROR_ESTIMATES", "AdaptiveStepper", "compared_outputs", "doubling_error",
-           "step_factor"]
+           "reject_factor", "step_factor"]
 
 ERROR_ESTIMATES = ("doubling", "energy", "both")
 

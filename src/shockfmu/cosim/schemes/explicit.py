@@ -21,6 +21,7 @@ same kernels as the general step.
 from __future__ import annotations
 
 from shockfmu.cosim.extrapolation import hold_weights
+from shockfmu.cosim.plan import WARNING
 
 __all__ = ["ExplicitStepper"]
 
@@ -54,6 +55,7 @@ class ExplicitStepper:
         self._wcache = {}
         self.simple = self.p == 0 and not plan.loops
         self.ft_order = plan.feedthrough_order() if self.simple else []
+        self._rows = None  # bound by simple_step's first call
 
     def fixed_step(self):
         """The step function of a fixed-step run: ``f(t, h)``.
@@ -210,7 +212,7 @@ class ExplicitStepper:
             plan.free_saved(saved)
 
     def simple_step(self, t, h):
-        """:meth:`step` for ``p = 0`` without loops: the same kernels, one ordered pass.
+        """:meth:`step` for ``p = 0`` without loops: one ordered pass, bound locally.
 
         *Gauss-Seidel*: an input from a unit stepped earlier gets that unit's
         new value before this unit steps, so the feed-through outputs of a
@@ -218,7 +220,12 @@ class ExplicitStepper:
         ``ft_earlier`` refresh); those fed by later units are brought up to
         date in one pass in :meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`
         at the end.  *Jacobi*: every input from ``t_k``, then every unit
-        steps, then the same pass.
+        steps, then the same pass.  This is the hot path: what
+        :meth:`~shockfmu.cosim.plan.Unit.take`,
+        :meth:`~shockfmu.cosim.plan.Plan.set_inputs` and
+        :meth:`~shockfmu.cosim.plan.Plan.step_unit` do, with every look-up
+        bound once (``tests/cosim/test_master_schemes.py`` compares it with
+        :meth:`step`).
 
         Parameters
         ----------
@@ -227,22 +234,56 @@ class ExplicitStepper:
         h : float
             Step size [s].
         """
-        plan = self.plan
-        big = plan.big
-        set_inputs, step_unit = plan.set_inputs, plan.step_unit
-        units = plan.units
-        if self.jacobi:
-            for u in units:
-                if u.n_in and u.take(big):
-                    set_inputs(u, t)
-            for u in units:
-                step_unit(u, t, h)
-        else:
-            for u in units:
-                if u.n_in and u.take(big):
-                    set_inputs(u, t)
-                step_unit(u, t, h)
+        big = self.plan.big
+        rows = self._rows
+        if rows is None:
+            rows = self._rows = self._bind()
+        jacobi = self.jacobi
+        for u, c, set_real, in_vr, n_in, inp, links, *_ in rows if jacobi else ():
+            if set_real is not None:  # Jacobi: every input from t_k first
+                changed = False
+                for i, J, apply in links:
+                    val = apply(big[J])
+                    if val != inp[i]:
+                        inp[i] = val
+                        changed = True
+                if changed:
+                    st = set_real(c, in_vr, n_in, inp)
+                    if st > WARNING:
+                        raise u.inst.fail("fmi2SetReal", st, t)
+        for u, c, set_real, in_vr, n_in, inp, links, do_step, get_real, out_vr, n_out, out, \
+                keep in rows:
+            if set_real is not None and not jacobi:  # Gauss-Seidel: just before the step
+                changed = False
+                for i, J, apply in links:
+                    val = apply(big[J])
+                    if val != inp[i]:
+                        inp[i] = val
+                        changed = True
+                if changed:
+                    st = set_real(c, in_vr, n_in, inp)
+                    if st > WARNING:
+                        raise u.inst.fail("fmi2SetReal", st, t)
+            st = do_step(c, t, h, 1)
+            if st > WARNING:
+                raise u.inst.fail("fmi2DoStep", st, t)
+            if get_real is not None:
+                st = get_real(c, out_vr, n_out, out)
+                if st > WARNING:
+                    raise u.inst.fail("fmi2GetReal", st, t + h)
+            if keep:
+                u.remember_step()
         t1 = t + h
-        refresh = plan.refresh
+        refresh = self.plan.refresh
         for u in self.ft_order:
             refresh(u, u.ft_conns, t1)
+
+    def _bind(self):
+        """Per unit, what :meth:`simple_step` uses, bound once."""
+        if self.plan.noset != 1:
+            raise RuntimeError("simple_step is for runs that never roll back")
+        return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.n_in, u.inp,
+                 [(c.i, c.J, c.apply) for c in u.conns], u.do_step,
+                 u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out, u.keep)
+                for u in self.plan.units]
+

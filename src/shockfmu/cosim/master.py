@@ -125,21 +125,25 @@ class Master:
 
     Examples
     --------
-    Two integrator units make the oscillator ``x' = y, y' = -x``; Jacobi
-    with quadratic extrapolation is third order:
+    A bench rig imposes ``x = A sin(2 pi f t)`` on a viscous absorber (5000 N s/m
+    in both directions); the force it reports is ``c v``, with ``v`` the rig's
+    velocity held over the step:
 
-    >>> import math, tempfile
-    >>> from shockfmu.cosim.testing import build_test_fmus
+    >>> import math
+    >>> from shockfmu.fmu.build import ensure_built
     >>> from shockfmu.ssp.model import Component, Connection, System
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     f = str(build_test_fmus(d, ["integrator"])["integrator"])
-    ...     system = System("oscillator",
-    ...         [Component("A", f, parameters={"y0": 1.0}),
-    ...          Component("B", f, parameters={"gain": -1.0})],
-    ...         [Connection("B", "y", "A", "u"), Connection("A", "y", "B", "u")])
-    ...     r = Master(system, "jacobi", step=0.01, extrapolation=2).run(1.0, progress=False)
-    >>> r.accepted_steps, bool(abs(r["A.y"][-1] - math.cos(1.0)) < 1e-6)
-    (100, True)
+    >>> f = {k: str(p) for k, p in ensure_built(["bench_rig", "viscous"]).items()}
+    >>> system = System("rig",
+    ...     [Component("rig", f["bench_rig"], parameters={"amplitude": 0.01,
+    ...                                                   "frequency": 2.0}),
+    ...      Component("damper", f["viscous"])],
+    ...     [Connection("rig", "x", "damper", "x"), Connection("rig", "v", "damper", "v")])
+    >>> r = Master(system, "gauss-seidel", step=1e-3).run(0.25, progress=False)
+    >>> r.accepted_steps
+    250
+    >>> v = 0.01 * 2 * math.pi * 2.0 * math.cos(2 * math.pi * 2.0 * 0.25)
+    >>> bool(abs(r["damper.F"][-1] - 5000.0 * v) < 1e-6 * 5000.0 * 0.13)
+    True
     """
 
     def __init__(self, system, algorithm="gauss-seidel", step=None, extrapolation=0, tol=1e-3,

@@ -3,7 +3,7 @@
 Pipeline (one module per step):
 
 1. :mod:`~shockfmu.identify.data` -- load CSV + sidecar, validate, derive ``v``, ``a``;
-2. :mod:`~shockfmu.identify.models` -- baseline of the variant and effect terms;
+2. :mod:`~shockfmu.identify.models` -- the physics cores as screening forms, linear in most parameters;
 3. :mod:`~shockfmu.identify.fit` -- separable least squares, held-out NRMSE, scores;
 4. :mod:`~shockfmu.identify.rank` -- ranked candidates with evidence, extended model;
 5. :mod:`~shockfmu.identify.report` -- ``report.json``, ``report.html`` with plots;
@@ -49,8 +49,8 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
         Folder for ``report.json``, ``report.html`` (+ PNG plots) and
         ``<variant>.ssv``; nothing is written when ``None``.
     penalty : float, optional
-        Materiality floor per added parameter of the score (default 0.02).
-    **overrides
+        Materiality floor per added parameter of the score [-] (default 0.02).
+    **overrides : dict
         Known parameters (``R_external`` [ohm], ``R_internal`` [ohm], ``k_e``,
         ...) and ``smoothing_window`` [s]; they override the sidecars.
 
@@ -109,6 +109,21 @@ AT_FLOOR = 1.2
 def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty=PENALTY):
     """The baseline and the extended model as FMU parameter sets, refined with the core.
 
+    Parameters
+    ----------
+    variant : str
+        Variant name.
+    records : list of Record
+        The data.
+    meta : dict
+        Known constants (sidecar and options).
+    base_eval, ext_eval : Evaluation
+        Screening evaluations of the baseline and of the extended model.
+    effects : sequence of str
+        Effects of the extended model.
+    penalty : float
+        Materiality floor per refined parameter [-].
+
     Returns
     -------
     dict
@@ -148,7 +163,9 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty
         if key == "extended" and not eff:
             out[key] = out["baseline"]
             continue
-        p, i = _cal.fmu_start(variant, eff, ev.fit.parameters, meta, records)
+        p, i = ev.fit.fmu()
+        if "h_max" in p:  # the screening's coarse substep back to the FMU's own
+            p["h_max"] = _cal.default_fmu(variant, meta, records)[0]["h_max"]
         p, i = _cal.refine(variant, eff, p, i, records, masks, weights)
         preds = [_cal.predict(variant, p, i, r) for r in records]
         out[key] = {"params": p, "inputs": i, "preds": preds,

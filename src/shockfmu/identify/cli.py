@@ -17,7 +17,18 @@ from shockfmu.identify.data import VARIANTS
 
 
 def build_parser(prog="shockfmu identify"):
-    """The argument parser (also used by the top-level ``shockfmu`` command)."""
+    """The argument parser (also used by the top-level ``shockfmu`` command).
+
+    Parameters
+    ----------
+    prog : str
+        Program name shown in the usage line.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser.
+    """
     p = argparse.ArgumentParser(prog=prog, description="From measured absorber data to a "
                                 "better model: baseline fit, ranked effects, extended model.")
     p.add_argument("data", nargs="+", help="CSV file(s) of one device (JSON sidecar beside)")
@@ -49,7 +60,18 @@ def _check_out(out):
 
 
 def main(argv=None):
-    """Run ``shockfmu identify``; returns the exit status."""
+    """Run ``shockfmu identify``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default the command line).
+
+    Returns
+    -------
+    int
+        Exit status (0 success, 2 refused input).
+    """
     from shockfmu.identify import identify
 
     args = build_parser().parse_args(argv)
@@ -103,6 +125,13 @@ def check_fmu(rep, ssv_path):
     The FMU's inputs at step ``k`` are sample ``k + 1`` of the displacement
     and of the velocity identify derived from it (the convention of
     :mod:`shockfmu.physics.trajectory`); outputs are read after each step.
+
+    Parameters
+    ----------
+    rep : Report
+        The identification.
+    ssv_path : str
+        The ``.ssv`` it wrote.
 
     Returns
     -------

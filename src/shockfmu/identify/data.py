@@ -178,6 +178,16 @@ def read_csv(path):
 def read_sidecar(csv_path):
     """Read the JSON sidecar beside ``csv_path`` (same stem), or ``{}``.
 
+    Parameters
+    ----------
+    csv_path : str
+        The CSV file.
+
+    Returns
+    -------
+    dict
+        The sidecar's content.
+
     Raises
     ------
     DataError
@@ -224,6 +234,13 @@ def check_meta(meta, where):
     ``smoothing_window``, ``R_external``) or a parameter of an absorber FMU;
     parameters must be finite numbers; ``smoothing_window`` a finite time > 0.
 
+    Parameters
+    ----------
+    meta : dict
+        Sidecar or options.
+    where : str
+        What ``meta`` came from (for the message).
+
     Raises
     ------
     DataError
@@ -259,6 +276,11 @@ def check_meta(meta, where):
 
 def plausibility(rec):
     """Warnings about the scale of a record; raises for what cannot be right.
+
+    Parameters
+    ----------
+    rec : Record
+        The data.
 
     Returns
     -------
@@ -312,7 +334,8 @@ def local_poly_derivatives(t, x, half_width, degree=3):
     Returns
     -------
     xs, dx, ddx : ndarray
-        Fitted value, first and second derivative at each sample.
+        Fitted value, first and second derivative at each sample [x's unit, per s,
+        per s^2].
 
     Notes
     -----
@@ -370,12 +393,12 @@ def find_cycles(x, band=0.1):
     x : ndarray
         Displacement [m].
     band : float
-        Hysteresis band as a fraction of the half range (5th-95th percentile).
+        Hysteresis band as a fraction of the half range (5th-95th percentile) [-].
 
     Returns
     -------
     ndarray of int
-        Sample indices where cycles start; ``len - 1`` full cycles.
+        Sample indices where cycles start [-]; ``len - 1`` full cycles.
     """
     lo, hi = np.percentile(x, [5.0, 95.0])
     amp = 0.5 * (hi - lo)
@@ -439,7 +462,7 @@ def spectral_derivatives(t, x, sigma, f_min=0.0, end_window=0.05):
         Sample times [s] and values (uneven sampling is resampled to the median
         interval and back).
     sigma : float
-        Noise standard deviation of ``x``
+        Noise standard deviation of ``x`` [x's unit]
         (:func:`shockfmu.identify.noise.noise_std`).
     f_min : float
         Lowest cut-off [Hz].
@@ -507,6 +530,22 @@ def make_record(name, cols, meta, smoothing_window=None):
     velocity) estimated from the data (:func:`spectral_derivatives`); with
     it, a local cubic fit over that window (Savitzky-Golay).
 
+    Parameters
+    ----------
+    name : str
+        File name (for messages).
+    cols : dict
+        Column name to values (SI).
+    meta : dict
+        Sidecar merged with the options.
+    smoothing_window : float, optional
+        Savitzky-Golay window [s].
+
+    Returns
+    -------
+    Record
+        The validated record.
+
     Raises
     ------
     DataError
@@ -561,13 +600,14 @@ def load(paths, **overrides):
     ----------
     paths : str or list of str
         CSV files; each may have a JSON sidecar with the same stem.
-    **overrides
+    **overrides : dict
         Values that win over every sidecar (``variant``, ``R_external``, ...,
         ``smoothing_window`` [s]).
 
     Returns
     -------
     list of Record
+        One per file.
 
     Raises
     ------

@@ -29,24 +29,51 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import lsq_linear, minimize, minimize_scalar
+from scipy.signal import lfilter, lfilter_zi
 
-from shockfmu.identify.models import Model, lti
+from shockfmu.identify.models import Model
 
 CHANNELS = ("F", "V")
 PENALTY = 0.02
 #: the nonlinear search uses at most this many training samples per record
 #: (a prefix of the training part; the final coefficients use all of it)
-SEARCH_SAMPLES = 6000
+SEARCH_SAMPLES = 4000
 
 
 def measured(rec, ch):
-    """Measured force or voltage of a record (or ``None``)."""
+    """Measured force or voltage of a record.
+
+    Parameters
+    ----------
+    rec : Record
+        The data.
+    ch : str
+        ``"F"`` or ``"V"``.
+
+    Returns
+    -------
+    ndarray or None
+        Force [N] or voltage [V], ``None`` when not measured.
+    """
     return rec.force if ch == "F" else rec.voltage
 
 
 def train_masks(records, held_out=None):
-    """Training masks per record: ``held_out`` is ``None`` (later cycles held
-    out of every record) or the index of a record held out entirely."""
+    """Training masks per record.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    held_out : int, optional
+        ``None``: the later cycles of every record are held out; else the
+        index of a record held out entirely.
+
+    Returns
+    -------
+    list of ndarray of bool
+        ``True`` for training samples [-].
+    """
     masks = []
     for i, r in enumerate(records):
         if held_out is not None:
@@ -58,17 +85,59 @@ def train_masks(records, held_out=None):
     return masks
 
 
-def _compliance_md(beta):
-    """Mass and damping seen by a series spring, from fitted force coefficients."""
-    mass = sum(beta.get(k, 0.0) for k in ("m_eq", "m_rack"))
-    damps = [beta[k] for k in ("C_eq", "c") if k in beta]
-    if "c_rebound" in beta:
-        damps.append(0.5 * (beta["c_rebound"] + beta["c_jounce"]))
-    return mass, sum(damps)
+#: samples at the start of a record left out of every fit and error: the core starts at
+#: rest, so its first step takes the whole jump to the measured velocity (an impulse
+#: ``m v_1`` over one step)
+SETTLE = 2
 
 
-def _filter_compliance(t, col, m, c, K):
-    return lti(t, col, [K], [max(m, 0.0), max(c, 0.0), K])
+def settled(rec):
+    """Mask of the samples after the core's first step from rest (see ``SETTLE``).
+
+    Parameters
+    ----------
+    rec : Record
+        The data.
+
+    Returns
+    -------
+    ndarray of bool
+        ``False`` for the first ``SETTLE`` samples [-].
+    """
+    m = np.ones(len(rec), bool)
+    m[:SETTLE] = False
+    return m
+
+
+def lowpass(t, u, tau):
+    """First-order low pass ``1 / (tau s + 1)`` of the columns of ``u`` (search smoothing).
+
+    A signal filter (bilinear transform at the median sample step, started in
+    steady state), not a model of the absorber: it only smooths the search loss.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    u : ndarray
+        Signal, samples along axis 0 (1-D or 2-D) [any unit].
+    tau : float
+        Time constant [s].
+
+    Returns
+    -------
+    ndarray
+        The filtered signal, same shape and unit as ``u`` [any unit].
+    """
+    u = np.asarray(u, float)
+    h = float(np.median(np.diff(t)))
+    k = 2.0 * tau / h
+    b = np.array([1.0, 1.0]) / (1.0 + k)
+    a = np.array([1.0, (1.0 - k) / (1.0 + k)])
+    zi = lfilter_zi(b, a)
+    zi = zi[:, None] * u[0][None, ...] if u.ndim == 2 else zi * u[0]
+    y, _ = lfilter(b, a, u, axis=0, zi=zi)
+    return y
 
 
 @dataclass
@@ -98,11 +167,13 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
     Parameters
     ----------
     model : Model
+        The model.
     records : list of Record
+        The data.
     th : dict
         Nonlinear parameters.
     masks : list of ndarray of bool
-        Training samples per record.
+        Training samples per record [-].
     predict : bool
         Also return predictions on every sample.
     limit : int or None
@@ -112,11 +183,18 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
         signals and to every regressor (the same linear problem, seen
         through a filter): it turns the needle-like loss of impact timing
         into a smooth one for the search.
+
+    Returns
+    -------
+    Solution
+        Training loss (sum of the channels' squared NRMSE), coefficients and,
+        with ``predict``, predictions.
     """
     recs = records
     if limit is not None and any(len(r) > limit for r in records):
         recs = [_prefix(r, limit) for r in records]
         masks = [m[:limit] for m in masks]
+    masks = [m & settled(r) for r, m in zip(recs, masks)]
     cols = [model.columns(r, th) for r in recs]
     beta = {}
     loss = 0.0
@@ -130,31 +208,11 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
         hi = np.array([c.hi for c in cols[0][ch]])
         mats = [np.column_stack([c.values for c in cc[ch]]) for cc in cols]
         if smooth:
-            mats = [lti(r.t, M, [1.0], [smooth, 1.0]) for r, M in zip(recs, mats)]
-            ys = [lti(r.t, yy, [1.0], [smooth, 1.0]) for r, yy in zip(recs, ys)]
+            mats = [lowpass(r.t, M, smooth) for r, M in zip(recs, mats)]
+            ys = [lowpass(r.t, yy, smooth) for r, yy in zip(recs, ys)]
         X = np.vstack([M[m] for M, m in zip(mats, masks)])
         y = np.concatenate([yy[m] for yy, m in zip(ys, masks)])
         b = _lstsq(X, y, lo, hi)
-        K = cols[0]["compliance"]
-        if K is not None and ch == "V":
-            # the generator follows the absorber's own motion behind the spring
-            mass, damp = _compliance_md(beta)
-            mats = [_filter_compliance(r.t, M, mass, damp, K) for r, M in zip(recs, mats)]
-            X = np.vstack([M[m] for M, m in zip(mats, masks)])
-            b = _lstsq(X, y, lo, hi)
-        if K is not None and ch == "F":
-            for _ in range(3):
-                mass, damp = _compliance_md(dict(zip(names, b)))
-                mats = [_filter_compliance(r.t, np.column_stack([c.values for c in cc[ch]]),
-                                           mass, damp, K) for r, cc in zip(recs, cols)]
-                X = np.vstack([M[m] for M, m in zip(mats, masks)])
-                b = _lstsq(X, y, lo, hi)
-        td = cols[0]["t_delay"]
-        if td:
-            mats = [np.column_stack([np.interp(r.t - td, r.t, M[:, j])
-                                     for j in range(M.shape[1])]) for r, M in zip(recs, mats)]
-            X = np.vstack([M[m] for M, m in zip(mats, masks)])
-            b = _lstsq(X, y, lo, hi)
         e = X @ b - y
         loss += float(e @ e) / max(float(y @ y), 1e-300)
         beta.update(dict(zip([f"{n}" for n in names], b.tolist())))
@@ -164,13 +222,27 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
 
 
 def _prefix(r, n):
+    """The first ``n`` samples of a record, the same object for the same record and ``n``
+    (so that the core runs of :mod:`~shockfmu.identify.models` are cached per trial)."""
     from dataclasses import replace
 
+    if len(r) <= n:
+        return r
+    hit = _PREFIXES.get((id(r), n))
+    if hit is not None and hit[0] is r:
+        return hit[1]
     sl = slice(0, n)
-    return replace(r, t=r.t[sl], x=r.x[sl], xs=r.xs[sl], v=r.v[sl], a=r.a[sl],
-                   force=None if r.force is None else r.force[sl],
-                   voltage=None if r.voltage is None else r.voltage[sl],
-                   current=None if r.current is None else r.current[sl])
+    out = replace(r, t=r.t[sl], x=r.x[sl], xs=r.xs[sl], v=r.v[sl], a=r.a[sl],
+                  force=None if r.force is None else r.force[sl],
+                  voltage=None if r.voltage is None else r.voltage[sl],
+                  current=None if r.current is None else r.current[sl])
+    if len(_PREFIXES) > 64:
+        _PREFIXES.clear()
+    _PREFIXES[(id(r), n)] = (r, out)
+    return out
+
+
+_PREFIXES = {}
 
 
 @dataclass
@@ -184,33 +256,61 @@ class Fit:
 
     @property
     def parameters(self):
+        """Named parameters (:meth:`~shockfmu.identify.models.Model.physical`)."""
         return self.model.physical(self.theta, self.beta)
 
+    def fmu(self):
+        """FMU parameters and inputs of the fit (:meth:`~shockfmu.identify.models.Model.fmu`).
+
+        Returns
+        -------
+        params, inputs : dict
+            The complete FMU parameter set and the input start values.
+        """
+        return self.model.fmu(self.theta, self.beta)
+
     def predict(self, records):
-        """Predicted ``{"F": [...], "V": [...]}`` per record."""
+        """Predicted force and voltage of every record.
+
+        Parameters
+        ----------
+        records : list of Record
+            The data.
+
+        Returns
+        -------
+        dict
+            ``{"F": [ndarray, ...], "V": [...]}`` per record [N], [V].
+        """
         return solve_fixed(self.model, records, self.theta, self.beta)
 
 
 def solve_fixed(model, records, th, beta):
-    """Predictions of a model with all parameters fixed."""
+    """Predictions of a model with all parameters fixed.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    records : list of Record
+        The data.
+    th : dict
+        Nonlinear parameters.
+    beta : dict
+        Linear coefficients.
+
+    Returns
+    -------
+    dict
+        Channel (``"F"``, ``"V"``) to a list of predictions [N], [V] per record.
+    """
     cols = [model.columns(r, th) for r in records]
     out = {}
     for ch in CHANNELS:
         if not cols[0][ch] or measured(records[0], ch) is None:
             continue
         b = np.array([beta[c.name] for c in cols[0][ch]])
-        preds = []
-        for r, cc in zip(records, cols):
-            M = np.column_stack([c.values for c in cc[ch]])
-            K = cc["compliance"]
-            if K is not None:
-                mass, damp = _compliance_md(beta)
-                M = _filter_compliance(r.t, M, mass, damp, K)
-            if cc["t_delay"]:
-                M = np.column_stack([np.interp(r.t - cc["t_delay"], r.t, M[:, j])
-                                     for j in range(M.shape[1])])
-            preds.append(M @ b)
-        out[ch] = preds
+        out[ch] = [np.column_stack([c.values for c in cc[ch]]) @ b for cc in cols]
     return out
 
 
@@ -228,16 +328,18 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
     Parameters
     ----------
     model : Model
+        The model.
     records : list of Record
+        The data.
     masks : list of ndarray of bool
-        Training samples.
+        Training samples [-].
     warm : dict or None
         Nonlinear values known from earlier fits; those are only refined
         locally (a factor 3 either way), the others are searched over
         their whole range.
     n_grid : int
-        Grid points of the first search of each new parameter (7 per axis
-        for two parameters searched jointly, 5 for three).
+        Grid points of the first search of each new parameter (6 per axis
+        for two parameters searched jointly, 4 for three).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value (not searched).
     reference : (Model, dict) or None
@@ -292,7 +394,7 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
                 else np.linspace(p.lo, p.hi, n))
 
     def grid(ps):
-        axes = [axis(p, n_grid if len(ps) == 1 else (7 if len(ps) == 2 else 5)) for p in ps]
+        axes = [axis(p, n_grid if len(ps) == 1 else (6 if len(ps) == 2 else 4)) for p in ps]
         best = (loss(th), None)
         for combo in itertools.product(*axes):
             t2 = dict(th)
@@ -368,7 +470,7 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
         sol = solve(model, records, th, masks)
         return Fit(model, dict(th), sol.beta, sol.loss)
     if len(specs) > 1:
-        simplex(90 if any(p.group for p in specs) else 30 * len(specs))
+        simplex(60 if any(p.group for p in specs) else 20 * len(specs))
         for _sweep in range(2):
             before = loss(th)
             sweep()
@@ -385,13 +487,31 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
 
 
 def nrmse(records, pred, masks_eval, ch):
-    """Pooled NRMSE of channel ``ch`` over the evaluated samples (or ``None``)."""
+    """Pooled NRMSE of channel ``ch`` over the evaluated samples.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    pred : dict
+        Channel to predictions per record.
+    masks_eval : list of ndarray of bool
+        Samples evaluated per record [-] (the first ``SETTLE`` are left out).
+    ch : str
+        ``"F"`` or ``"V"``.
+
+    Returns
+    -------
+    float or None
+        ``RMS(error) / RMS(signal)`` [-], ``None`` without the channel.
+    """
     if ch not in pred:
         return None
     num = 0.0
     den = 0.0
     for r, p, m in zip(records, pred[ch], masks_eval):
         y = measured(r, ch)
+        m = m & settled(r)
         e = p[m] - y[m]
         num += float(e @ e)
         den += float(y[m] @ y[m])
@@ -399,7 +519,18 @@ def nrmse(records, pred, masks_eval, ch):
 
 
 def combined(metrics):
-    """One number from force and voltage NRMSEs: RMS over the present channels."""
+    """One number from force and voltage NRMSEs: RMS over the present channels.
+
+    Parameters
+    ----------
+    metrics : dict
+        ``{"force_nrmse", "voltage_nrmse"}`` (``None`` for an absent channel).
+
+    Returns
+    -------
+    float
+        Combined NRMSE [-] (NaN without any channel).
+    """
     vals = [v for v in metrics.values() if v is not None]
     return math.sqrt(sum(v * v for v in vals) / len(vals)) if vals else float("nan")
 
@@ -419,6 +550,24 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
     """Fit on training data and measure NRMSE on held-out data.
 
     One record: later cycles held out. Several: leave one file out, pooled.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    records : list of Record
+        The data.
+    warm : dict, optional
+        Nonlinear values known from earlier fits (see :func:`fit`).
+    fixed : collection of str
+        Nonlinear parameters held at their ``warm`` value.
+    reference : (Model, dict), optional
+        The model an extension is compared with (see :func:`fit`).
+
+    Returns
+    -------
+    Evaluation
+        The fit, held-out metrics and predictions.
     """
     if len(records) == 1:
         masks = train_masks(records)
@@ -447,7 +596,24 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
 
 
 def score(base_metrics, ext_metrics, k, n, penalty=PENALTY):
-    """Penalised log improvement of the held-out NRMSE (see module notes)."""
+    """Penalised log improvement of the held-out NRMSE (see module notes).
+
+    Parameters
+    ----------
+    base_metrics, ext_metrics : dict
+        Held-out metrics of the baseline and the extension.
+    k : int
+        Added parameters.
+    n : int
+        Held-out samples.
+    penalty : float
+        Materiality floor per added parameter [-].
+
+    Returns
+    -------
+    float
+        The score [-]; ``-inf`` when a metric is missing or zero.
+    """
     r0 = combined(base_metrics)
     r1 = combined(ext_metrics)
     if not (r0 > 0 and r1 > 0):
@@ -457,7 +623,18 @@ def score(base_metrics, ext_metrics, k, n, penalty=PENALTY):
 
 def model_param_count(model):
     """Number of fitted parameters: linear coefficients (force and voltage)
-    plus nonlinear parameters."""
+    plus nonlinear parameters.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    int
+        The count.
+    """
     from shockfmu.identify.data import Record
 
     # the columns are structural, so a tiny synthetic record is enough to count them

@@ -24,6 +24,16 @@ C4 = 70.0
 def noise_std(y):
     """Standard deviation of white noise on ``y`` (robust fourth-difference estimate).
 
+    Parameters
+    ----------
+    y : array_like
+        Samples of one channel [its unit].
+
+    Returns
+    -------
+    float
+        Noise standard deviation [the unit of ``y``].
+
     Examples
     --------
     >>> rng = np.random.default_rng(0)
@@ -42,6 +52,11 @@ def noise_std(y):
 
 def floors(records):
     """Noise of every channel and the NRMSE floors of force and voltage.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
 
     Returns
     -------

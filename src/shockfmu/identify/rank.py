@@ -41,7 +41,20 @@ class Candidate:
 
 
 def regions(records, v_max):
-    """Boolean masks (concatenated over records) of the evidence regions."""
+    """Boolean masks (concatenated over records) of the evidence regions.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    v_max : float
+        Speed scale [m/s] (99.5th percentile of ``|v|``).
+
+    Returns
+    -------
+    dict
+        Region name to a mask [-] over the concatenated samples.
+    """
     v = np.concatenate([r.v for r in records])
     av = np.abs(v)
     return {
@@ -53,12 +66,36 @@ def regions(records, v_max):
 
 
 def residuals(records, pred, ch):
-    """Concatenated residual ``predicted - measured`` of channel ``ch``."""
+    """Concatenated residual ``predicted - measured`` of channel ``ch``.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    pred : dict
+        Channel to predictions per record.
+    ch : str
+        ``"F"`` or ``"V"``.
+
+    Returns
+    -------
+    ndarray
+        Residual [N] or [V].
+    """
     return np.concatenate([p - measured(r, ch) for r, p in zip(records, pred[ch])])
 
 
 def concentration(records, pred, ctx):
     """Where the residual of a prediction concentrates, per channel.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    pred : dict
+        Channel to predictions per record.
+    ctx : Context
+        Scales of the data.
 
     Returns
     -------
@@ -92,7 +129,20 @@ def concentration(records, pred, ctx):
 
 
 def describe_concentration(conc, ch="F"):
-    """One sentence on where a residual concentrates."""
+    """One sentence on where a residual concentrates.
+
+    Parameters
+    ----------
+    conc : dict
+        :func:`concentration` of a prediction.
+    ch : str
+        Channel to describe (``"F"``, else the first present).
+
+    Returns
+    -------
+    str
+        The sentence.
+    """
     if ch not in conc:
         ch = next(iter(conc))
     d = conc[ch]
@@ -117,7 +167,24 @@ def describe_concentration(conc, ch="F"):
 
 
 def removal(records, pred0, pred1, ctx, ch):
-    """Fraction of the baseline residual energy an extension removes, per region."""
+    """Fraction of the baseline residual energy an extension removes, per region.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    pred0, pred1 : dict
+        Predictions of the baseline and of the extension.
+    ctx : Context
+        Scales of the data.
+    ch : str
+        ``"F"`` or ``"V"``.
+
+    Returns
+    -------
+    dict
+        Region name to the removed fraction [-].
+    """
     e0 = residuals(records, pred0, ch)
     e1 = residuals(records, pred1, ch)
     out = {}
@@ -138,7 +205,24 @@ def _fmt_metrics(m0, m1):
 
 
 def evidence(records, base_eval, ev, ctx, k):
-    """Evidence string of one candidate."""
+    """Evidence string of one candidate.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    base_eval, ev : Evaluation
+        The baseline's and the candidate's held-out evaluation.
+    ctx : Context
+        Scales of the data.
+    k : int
+        Parameters the candidate adds.
+
+    Returns
+    -------
+    str
+        Held-out metrics and where the gain lies.
+    """
     p0 = base_eval.fit.predict(records)
     p1 = ev.fit.predict(records)
     ch = "F" if "F" in p0 else "V"
@@ -155,7 +239,20 @@ def evidence(records, base_eval, ev, ctx, k):
 
 
 def baseline_model(variant, ctx):
-    """The baseline model of a variant."""
+    """The baseline model of a variant.
+
+    Parameters
+    ----------
+    variant : str
+        Variant name.
+    ctx : Context
+        Scales of the data.
+
+    Returns
+    -------
+    Model
+        The variant's model without effects.
+    """
     return Model(variant, (), ctx)
 
 
@@ -163,6 +260,26 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
     """Score every applicable effect; return candidates ranked best first.
 
     ``none`` is included with score 0.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    variant : str
+        Variant name.
+    ctx : Context
+        Scales of the data.
+    base_eval : Evaluation
+        The baseline's held-out evaluation.
+    effects : sequence of str, optional
+        Effects to score (default every applicable one).
+    penalty : float, optional
+        Materiality floor per added parameter [-] (default ``PENALTY``).
+
+    Returns
+    -------
+    list of Candidate
+        Best first.
     """
     kw = {} if penalty is None else {"penalty": penalty}
     base_model = base_eval.fit.model
@@ -198,9 +315,27 @@ def extend(records, variant, ctx, base_eval, ranked, penalty=None):
     (an effect can pay only once another is in, e.g. hysteresis behind a
     large force offset).
 
+    Parameters
+    ----------
+    records : list of Record
+        The data.
+    variant : str
+        Variant name.
+    ctx : Context
+        Scales of the data.
+    base_eval : Evaluation
+        The baseline's held-out evaluation.
+    ranked : list of Candidate
+        :func:`rank`'s result.
+    penalty : float, optional
+        Materiality floor per added parameter [-] (default ``PENALTY``).
+
     Returns
     -------
-    (effects, Evaluation)
+    effects : list of str
+        The effects added, in order.
+    evaluation : Evaluation
+        The extended model's held-out evaluation.
     """
     kw = {} if penalty is None else {"penalty": penalty}
     by_name = {c.effect: c for c in ranked if c.effect != "none"}

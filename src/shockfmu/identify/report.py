@@ -81,14 +81,31 @@ class Report:
         return out
 
     def fmu_parameters(self, which="extended"):
-        """``(parameters, inputs)`` of a calibrated model that differ from the FMU defaults."""
+        """Parameters and inputs of a calibrated model that differ from the FMU defaults.
+
+        Parameters
+        ----------
+        which : str
+            ``"default"``, ``"baseline"`` or ``"extended"``.
+
+        Returns
+        -------
+        params, inputs : dict
+            FMU parameters and input start values.
+        """
         from shockfmu.identify.calibrate import changed
 
         c = self.calib[which]
         return changed(self.variant, c["params"], c["inputs"])
 
     def to_dict(self):
-        """The content of ``report.json``."""
+        """The content of ``report.json``.
+
+        Returns
+        -------
+        dict
+            See the module docstring.
+        """
         c = self.calib
         bp, bi = self.fmu_parameters("baseline")
         ep, ei = self.fmu_parameters("extended")
@@ -122,7 +139,13 @@ class Report:
         }
 
     def summary(self):
-        """A short verdict for the terminal."""
+        """A short verdict for the terminal.
+
+        Returns
+        -------
+        str
+            The lines of the summary.
+        """
         lines = []
         c = self.calib
         m0, m1, md = (c["baseline"]["metrics"], c["extended"]["metrics"],
@@ -156,7 +179,13 @@ class Report:
 
     # ---- output -------------------------------------------------------------
     def write(self, out):
-        """Write ``report.json``, ``report.html`` (+ PNGs) and ``<variant>.ssv`` into ``out``."""
+        """Write ``report.json``, ``report.html`` (+ PNGs) and ``<variant>.ssv`` into ``out``.
+
+        Parameters
+        ----------
+        out : str
+            Output folder (created if needed).
+        """
         os.makedirs(out, exist_ok=True)
         with open(os.path.join(out, "report.json"), "w") as fh:
             json.dump(self.to_dict(), fh, indent=1)
@@ -282,8 +311,24 @@ vertical-align:top;font-size:90%}}</style></head><body>
 
 
 def phase_lag(records, preds, f_dom):
-    """Time [s] by which predicted force lags the measured one (cross-correlation peak
-    within a quarter period, parabolic refinement), or ``None`` without force."""
+    """Time by which predicted force lags the measured one.
+
+    Cross-correlation peak within a quarter period, parabolic refinement.
+
+    Parameters
+    ----------
+    records : list of Record
+        The data (the first record is used).
+    preds : list of dict
+        Core predictions per record.
+    f_dom : float
+        Dominant motion frequency [Hz].
+
+    Returns
+    -------
+    float or None
+        Lag [s] (negative: a lead), ``None`` without force.
+    """
     if records[0].force is None:
         return None
     r, p = records[0], preds[0]["F"]

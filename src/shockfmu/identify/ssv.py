@@ -61,5 +61,16 @@ def write_ssv(path, parameters, component, name="identified"):
 
 
 def read_ssv(path):
-    """Read back ``{name: (value, unit)}`` from a parameter set."""
+    """Read back a parameter set.
+
+    Parameters
+    ----------
+    path : str
+        The ``.ssv`` file.
+
+    Returns
+    -------
+    dict
+        ``{name: (value, unit)}``.
+    """
     return ssp_ssv.read_ssv(path, units=True)

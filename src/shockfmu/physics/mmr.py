@@ -227,8 +227,9 @@ class _RectifierBase(AbsorberBase):
         )
 
     def _trans_state(self):
-        # a_fly: acceleration of the rotating side that the last step's rigid clutch
-        # imposed, (u - v_s0) / h_prev, for the force at the end of the step.
+        # a_fly: acceleration of the rotating side when a rigid clutch holds it to the
+        # input at the end of the step, for the force there: with L = 0 the input's own,
+        # as for every rigidly driven part, (|v| - |v_prev|) / h_prev (_step_ideal).
         return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
 
     def c_g(self, R_tot):
@@ -280,8 +281,8 @@ class _RectifierBase(AbsorberBase):
         if u >= v_s and u > 0.0:
             # Engaged (or engaging: the rotating side is brought up to u), with the
             # inertia force of the rotating side: after a step with this input, the
-            # acceleration that step imposed (negative when it re-engaged at a lower
-            # speed); with a new input, the backward difference. The clutch only pushes.
+            # input's acceleration (the rotating side moves with it); with a new input,
+            # the backward difference. The clutch only pushes.
             if v == s["v_prev"]:
                 a = s["a_fly"]
             else:
@@ -323,10 +324,13 @@ class _RectifierBase(AbsorberBase):
         int_v2 = 0.0
         int_v = 0.0
         t_lock = 0.0  # time spent locked to the input in this step
-        # The acceleration the clutch imposes when locked at the end (else unused), over
-        # the interval before (this step's own on the first step, as a host starting
-        # from rest sees the spin-up).
-        s["a_fly"] = (u - v0) / (s["h_prev"] or h) if u > 0.0 else 0.0
+        # The acceleration of the rotating side when locked at the end (else unused): the
+        # input's, over the interval before (this step's own on the first step, as a
+        # host starting from rest sees the spin-up). Not the take-up's mean (u - v0) / h:
+        # a clutch that takes up within a step holds the rotating side to an input that
+        # accelerates at (u - u_prev) / h (the force at the end of the step, thesis
+        # ch. 4.3: m_s du/dt + c_g u).
+        s["a_fly"] = (u - abs(s["v_prev"])) / (s["h_prev"] or h) if u > 0.0 else 0.0
         if u >= v0 and u > 0.0:
             # The clutch takes the rotating side up to u at the communication point: its
             # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
@@ -378,6 +382,9 @@ class _RectifierBase(AbsorberBase):
         if R_tot == math.inf and i != 0.0:  # open circuit: the current stops at once
             acc[2] += 0.5 * p["L"] * i * i
             i = 0.0
+        # (The take-up's mean here, not the input's acceleration as in _step_ideal: the
+        # force after the step then stays first-order consistent with the booked work
+        # with an inductance, tests/physics/test_energy_port.py.)
         s["a_fly"] = (u - v_s) / (s["h_prev"] or h) if u > 0.0 else 0.0
         if not compliant and u >= v_s and u > 0.0:
             self._take_up(u, v_s, acc)

@@ -45,7 +45,7 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
     Returns
     -------
     dict of str to list of float
-        Output name to one value per sample.
+        Output name to one value per sample [the output's unit].
 
     Raises
     ------

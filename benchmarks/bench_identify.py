@@ -4,7 +4,8 @@ Synthesises a rack-pinion absorber record (thesis Table 2.1 constants:
 m_eq = 253 kg, C_eq = 3623 N s/m, two-tone motion, 60 N of Coulomb
 friction hidden in it, seeded noise), then times in one process
 
-* a baseline-only screening fit (``F = m_eq a + C_eq v``, held-out evaluation), and
+* a baseline-only screening fit (the rigid rack-pinion core, ``F = m_eq a + C_eq v`` as
+  the core steps it, held-out evaluation), and
 * the full identification (noise estimate, spectral derivatives, the default
   FMU's error, every candidate, the extended model, both calibrated through
   the FMU's physics core, no files).

@@ -17,25 +17,15 @@ import identify_cases as cases
 from shockfmu.identify import identify
 
 REL = 0.2
-#: The gain is measured with the FMU's core. Its rigid clutch books the flywheel's
-#: take-up as one step's impulse where the truth model spreads it over the engagement:
-#: 0.033 held-out force NRMSE on clean rectifier data at 500 Hz (0.028 at 1 kHz), 6x the
-#: noise floor of 0.005. The weak viscous friction (150 N s/m) is named, but its gain
-#: stops at 0.34 (0.49 at 1 kHz).
-SHORT = {("mmr", "viscous_friction", "weak"):
-         "core's rigid-clutch take-up floor (0.033 NRMSE) caps the gain at 0.34"}
+# Every case must pass. The weak viscous friction on the rectifier (150 N s/m) was a strict
+# xfail while the rectifier core reported the take-up step's mean flywheel acceleration at
+# each clutch engagement: 0.055 force NRMSE against the truth at 500 Hz with the truth's own
+# parameters, 94 % of it at the engagement samples. The core now reports the input's
+# acceleration there (0.014), and the case's core gain passes 0.5.
+IDS = [f"{v}-{e}-{s}" for v, e, s in cases.CASES]
 
 
-def _params():
-    out = []
-    for v, e, s in cases.CASES:
-        reason = SHORT.get((v, e, s))
-        marks = [pytest.mark.xfail(reason=reason, strict=True)] if reason else []
-        out.append(pytest.param(v, e, s, marks=marks, id=f"{v}-{e}-{s}"))
-    return out
-
-
-@pytest.mark.parametrize("variant,effect,strength", _params())
+@pytest.mark.parametrize("variant,effect,strength", cases.CASES, ids=IDS)
 def test_hidden_effect_is_found(tmp_path, variant, effect, strength):
     path, expect = cases.make(str(tmp_path), variant, effect, strength)
     rep = identify([path])

@@ -26,8 +26,8 @@ from shockfmu.identify import calibrate as _cal
 from shockfmu.identify.data import load
 from shockfmu.identify.fit import PENALTY, combined, train_masks
 from shockfmu.identify.noise import floors
-from shockfmu.identify.fit import evaluate as _evaluate, fit as _fit
-from shockfmu.identify.models import Context, Model
+from shockfmu.identify.fit import evaluate as _evaluate
+from shockfmu.identify.models import Context
 from shockfmu.identify.rank import baseline_model, extend, rank
 from shockfmu.identify.report import Report
 
@@ -82,10 +82,11 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     ctx.base.update(base_eval.theta)
     ranked = rank(records, variant, ctx, base_eval, penalty=penalty)
     effects, ext_eval = extend(records, variant, ctx, base_eval, ranked, penalty=penalty)
-    all_masks = [np.ones(len(r), bool) for r in records]
-    base_full = _fit(base_eval.fit.model, records, all_masks, warm=base_eval.theta)
+    # the screening parameters reported are those of the training fits (the calibrated
+    # model, refined with the core, is what the report and the .ssv give)
+    base_full = base_eval.fit
     if effects:
-        ext_full = _fit(Model(variant, effects, ctx), records, all_masks, warm=ext_eval.theta)
+        ext_full = ext_eval.fit
     else:
         ext_full = base_full
         ext_eval = base_eval

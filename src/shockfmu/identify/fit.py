@@ -37,7 +37,7 @@ CHANNELS = ("F", "V")
 PENALTY = 0.02
 #: the nonlinear search uses at most this many training samples per record
 #: (a prefix of the training part; the final coefficients use all of it)
-SEARCH_SAMPLES = 4000
+SEARCH_SAMPLES = 2500
 
 
 def measured(rec, ch):

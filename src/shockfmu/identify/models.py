@@ -552,7 +552,9 @@ class Model:
         if mmr and not self.clutch:
             out.append(Param("tau_s", 0.01 * T, 100.0 * T, c.base.get("tau_s", 0.3 * T)))
         if "stribeck_friction" in e:
-            out.append(Param("v_s", 0.05 * c.v_rms, 1.5 * c.v_rms, 0.2 * c.v_rms))
+            # a low-speed effect: up to half the RMS speed (beyond, the hump is a
+            # speed-dependent damping that absorbs any small damping or gain error)
+            out.append(Param("v_s", 0.05 * c.v_rms, 0.5 * c.v_rms, 0.2 * c.v_rms))
         if "hysteresis" in e:
             out.append(Param("x_hyst", 1e-3 * c.x_amp, 1.0 * c.x_amp, 0.05 * c.x_amp))
         if "inductance" in e:

@@ -241,20 +241,11 @@ def travel(p, x_abs):
     return p
 
 
-def _probe(variant, p):
-    """A core of ``p`` built only to read its derived constants (events switched off)."""
-    q = dict(p)
-    for k in ("B", "d_clutch"):
-        if k in q:
-            q[k] = 0.0
-    return registry.make(variant, **q)
-
-
 def reflected_mass(variant, p):
     """Mass [kg] the variant's core reflects to the input (``m_1``, or the flywheel ``m_s``).
 
-    Read from the core itself (:class:`~shockfmu.physics.rack_pinion.RackPinionAbsorber`
-    ``m1``, the rectifiers' ``m_s``), so it is the mass the FMU steps.
+    From :func:`shockfmu.physics.registry.drivetrain`, the formula the cores step with
+    (every inertia included), so it is the mass the FMU steps.
 
     Parameters
     ----------
@@ -268,8 +259,7 @@ def reflected_mass(variant, p):
     float
         Reflected mass [kg].
     """
-    core = _probe(variant, p)
-    return float(core.m1 if variant == "rack_pinion" else core.m_s)
+    return float(registry.drivetrain(variant, p)[1])
 
 
 def set_mass(variant, p, mass):

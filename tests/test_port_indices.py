@@ -18,11 +18,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCANNED = ("src", "quarter_car", "tests", "benchmarks")
 PORT_ATTRS = {"inputs", "outputs"}
-#: Files another change owns, with raw indices still in them; each must still have
-#: some (so it leaves this list when it is fixed).
-PENDING = {
-    "src/shockfmu/physics/trajectory.py",
-}
 
 
 def _is_port_expr(node):
@@ -123,15 +118,9 @@ def _files():
 def test_no_raw_port_index():
     hits = []
     for path in _files():
-        if path.relative_to(ROOT).as_posix() not in PENDING:
-            hits += scan(path)
+        hits += scan(path)
     assert not hits, "raw port indices (use U.IN / U.OUT, ABSORBER_IN / ABSORBER_OUT):\n" + \
         "\n".join(hits)
-
-
-@pytest.mark.parametrize("rel", sorted(PENDING))
-def test_pending_files_still_have_raw_indices(rel):
-    assert scan(ROOT / rel), f"{rel} has no raw port index any more: remove it from PENDING"
 
 
 @pytest.mark.parametrize("source", [

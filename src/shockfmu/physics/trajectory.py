@@ -67,24 +67,26 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
     except ValueError:
         raise ParameterError(f"outputs = {outputs!r}: the core has {names}") from None
     inp = core.inputs
+    port = core.IN  # the absorber's input table (ports.ABSORBER_IN), generated from INPUTS
+    ix, iv = int(port.x), int(port.v)  # plain ints in the loop below
     if R_load is not None:
-        inp[2] = float(R_load)
-    inp[3] = float(R_jounce)
-    inp[4] = float(R_rebound)
+        inp[port.R_load] = float(R_load)
+    inp[port.R_jounce] = float(R_jounce)
+    inp[port.R_rebound] = float(R_rebound)
     t = [float(s) for s in t]
     x = [float(s) for s in x]
     v = [float(s) for s in v]
     n = len(t)
     cols = [[0.0] * n for _ in idx]
     out = core.outputs
-    inp[0], inp[1] = x[0], v[0]
+    inp[ix], inp[iv] = x[0], v[0]
     core.evaluate()
     for c, j in zip(cols, idx):
         c[0] = out[j]
     step = core.step
     for k in range(n - 1):
-        inp[0] = x[k + 1]
-        inp[1] = v[k + 1]
+        inp[ix] = x[k + 1]
+        inp[iv] = v[k + 1]
         msg = step(t[k], t[k + 1] - t[k])
         if msg:
             raise ParameterError(f"{core.NAME} core: {msg}")

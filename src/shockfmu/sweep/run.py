@@ -428,8 +428,15 @@ class SweepOutcome:
 # (benchmarks/bench_sweep.py), the worker's own threads took 3 % of the sweep's wall time
 # and the client's process (scheduler and nanny) another 3 %; with these settings 0.7 % and
 # 1.5 %. The memory monitor still acts, once a second. Nothing here changes a result.
+#
+# One task at a time per worker thread (``worker-saturation`` 1.0; dask's default 1.1 gives a
+# one-thread worker two): a task queued on a worker whose running FMU kills the process is
+# counted as a suspect of that death, so a finished run whose result was lost with the
+# worker, and was queued again behind a crashing run, was recorded as failed. With one
+# task per thread only the run that was running when the process died is a suspect.
 SWEEP_DASK_CONFIG = {
     "distributed.scheduler.allowed-failures": 1,
+    "distributed.scheduler.worker-saturation": 1.0,
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "500ms",
     "distributed.worker.memory.monitor-interval": "1s",

@@ -7,7 +7,7 @@ For each variant and each effect of its vocabulary switched on in turn:
   :class:`~shockfmu.identify.models.Model`) predicts the same force and
   voltage as the variant's core with the FMU parameters
   :meth:`~shockfmu.identify.models.Model.fmu` maps the fit to;
-* that core, as identify drives it (:func:`shockfmu.identify.calibrate.predict`),
+* that core, as identify drives it (:func:`shockfmu.identify.models.run`),
   equals the core stepped here by hand through the unit protocol (inputs of
   sample ``k + 1`` held over ``[t_k, t_{k+1})``, outputs read after the step).
 
@@ -22,11 +22,10 @@ import math
 import numpy as np
 import pytest
 
-from shockfmu.identify import calibrate
 from shockfmu.identify.data import Record
 from shockfmu.identify.fit import SETTLE, fit, solve_fixed, train_masks
 from shockfmu.identify.models import (APPLICABLE, Context, Model, input_gains, reflected_mass,
-                                      set_mass)
+                                      run, set_mass)
 from shockfmu.physics import registry
 from shockfmu.physics.transmission import (equivalent_damping, flywheel_mass_ch4,
                                            rack_pinion_ratio)
@@ -96,7 +95,7 @@ def test_screening_form_is_the_core(variant, effect):
     m, th, beta = model_of(variant, effect, rec)
     screening = solve_fixed(m, [rec], th, beta)
     p, i = m.fmu(th, beta)
-    core = calibrate.predict(variant, p, i, rec)
+    core = run(variant, p, i, rec)
     F_hand, V_hand = by_hand(variant, p, i, rec)
     span = float(np.ptp(F_hand[SETTLE:]))  # without the first step from rest
     assert span > 0
@@ -109,7 +108,7 @@ def test_screening_form_is_the_core(variant, effect):
         assert _close(core["V"], V_hand, vspan)
     if effect is not None:
         m0, th0, beta0 = model_of(variant, None, rec)
-        F0 = calibrate.predict(variant, *m0.fmu(th0, beta0), rec)["F"]
+        F0 = run(variant, *m0.fmu(th0, beta0), rec)["F"]
         d = np.abs(core["F"] - F0)[SETTLE:]
         assert np.max(d) > 0.01 * span, "the effect does not act in the core"
 

@@ -27,7 +27,7 @@ from shockfmu.identify.data import load
 from shockfmu.identify.fit import PENALTY, combined, train_masks
 from shockfmu.identify.noise import floors
 from shockfmu.identify.fit import evaluate as _evaluate
-from shockfmu.identify.models import Context
+from shockfmu.identify.models import Context, run
 from shockfmu.identify.rank import baseline_model, extend, rank
 from shockfmu.identify.report import Report
 
@@ -156,7 +156,7 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty
         weights[ch] = max(nz[key] or 0.0, 3e-3 * rms)
     out = {"noise": nz, "masks": masks}
     p, i = _cal.default_fmu(variant, meta, records)
-    preds = [_cal.predict(variant, p, i, r) for r in records]
+    preds = [run(variant, p, i, r) for r in records]
     all_ = [np.ones(len(r), bool) for r in records]
     out["default"] = {"params": p, "inputs": i, "preds": preds,
                       "metrics": _cal.metrics(records, preds, all_)}
@@ -168,7 +168,7 @@ def calibrate_core(variant, records, meta, base_eval, ext_eval, effects, penalty
         if "h_max" in p:  # the screening's coarse substep back to the FMU's own
             p["h_max"] = _cal.default_fmu(variant, meta, records)[0]["h_max"]
         p, i = _cal.refine(variant, eff, p, i, records, masks, weights)
-        preds = [_cal.predict(variant, p, i, r) for r in records]
+        preds = [run(variant, p, i, r) for r in records]
         out[key] = {"params": p, "inputs": i, "preds": preds,
                     "metrics": _cal.metrics(records, preds, held)}
     out["rejected"] = []

@@ -52,28 +52,6 @@ REFINE_SAMPLES = 4000
 REFINE_NFEV = 12
 
 
-def predict(variant, params, inputs, rec):
-    """Force and voltage of the core along one record.
-
-    Parameters
-    ----------
-    variant : str
-        Variant name.
-    params : dict
-        FMU parameters.
-    inputs : dict
-        ``R_load``, ``R_jounce``, ``R_rebound`` [ohm].
-    rec : Record
-        The data.
-
-    Returns
-    -------
-    dict
-        ``{"F": ndarray, "V": ndarray}``: force [N] and load voltage [V] per sample.
-    """
-    return run(variant, params, inputs, rec)
-
-
 def _signals(rec):
     return {"F": rec.force, "V": rec.voltage}
 
@@ -200,7 +178,7 @@ def refine(variant, effects, params, inputs, records, masks, weights, names=None
         out = []
         try:
             for r, m in zip(recs, ms):
-                pr = predict(variant, p, i, r)
+                pr = run(variant, p, i, r)
                 for ch, y in _signals(r).items():
                     if y is not None:
                         out.append((pr[ch][m] - y[m]) / weights[ch])

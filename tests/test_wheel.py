@@ -153,3 +153,5 @@ def test_reproduce_runs_from_an_empty_folder(installed, empty):
     out = _shockfmu(installed, empty, "reproduce", "--duration", "2", timeout=600)
     assert "written: docs/validation.md" in out.stdout
     assert (empty / "docs" / "validation.json").is_file()
+    # The report states the road time it was computed with, not the default's.
+    assert "2 s of ISO 8608 road per speed" in (empty / "docs" / "validation.md").read_text()

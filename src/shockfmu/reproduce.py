@@ -56,7 +56,7 @@ def _fmt(x):
     return f"{x:.5g}" if isinstance(x, float) else str(x)
 
 
-def _markdown(data, head, img):
+def _markdown(data, head, img, duration):
     cal = data["calibrations"]
     lines = [
         "# shockfmu against the thesis, number by number", "",
@@ -146,7 +146,7 @@ def _markdown(data, head, img):
         lines.append(f"| {r['mph']} | {r['road']} | {r['v_rms_measured']:.3f} | "
                      f"{r['v_rms_simulated']:.4f} | {r['v_rms_closed_form']:.4f} | "
                      f"{r['P_table']:.1f} | {r['P_simulated']:.1f} |")
-    lines += ["", f"SUV rear corner (Table 3.2), c = {C_TABLE:g} N s/m, {DURATION:g} s of "
+    lines += ["", f"SUV rear corner (Table 3.2), c = {C_TABLE:g} N s/m, {duration:g} s of "
               "ISO 8608 road per speed; on one road the velocity grows as sqrt(V) (closed "
               "form column).", ""]
     return "\n".join(lines)
@@ -179,7 +179,7 @@ def write_validation(path="docs/validation.md", duration=DURATION):
                                    img / "validation_ch3_efficiency_damping.png")
     figures.ch4_voltage(data["calibrations"]["mmr"], img / "validation_ch4_voltage.png")
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(_markdown(data, head, "img"))
+    p.write_text(_markdown(data, head, "img", duration))
     doc = {"headline": head,
            "calibrations": {k: float(f"{v:.6g}") for k, v in data["calibrations"].items()},
            "rows": data["rows"]}

@@ -48,8 +48,9 @@ import numpy as np
 from shockfmu.errors import ParameterError
 from shockfmu.cosim.iso2631 import WK, WkFilter
 
-__all__ = ["CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result", "Summary",
-           "SummaryAccumulator", "plot_result", "summarize", "write_csv"]
+__all__ = ["BOND_MISMATCH_LIMIT", "CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result",
+           "Summary", "SummaryAccumulator", "bond_warnings", "plot_result", "summarize",
+           "write_csv"]
 
 #: Sampling rate below which the Wk weighting is not applied [Hz] (see iso2631.wk_sos).
 _WK_MIN_FS = 2.0 * WK["f3"] / 0.45
@@ -271,7 +272,60 @@ class Summary:
             lines.append(f"  RMS dynamic tire load / static load {name}: {text}")
         if self.ledger is not None:
             lines.append(self.ledger.format())
+            lines += bond_warnings(self.ledger)
         return "\n".join(lines)
+
+
+BOND_MISMATCH_LIMIT = 1e-3
+"""Largest ``|E_vehicle - E_mech| / |E_mech|`` of a power bond without a warning [-].
+
+``E_mech`` is the work the absorber booked for the velocity it held, ``E_vehicle``
+the work the vehicle gave up for the force it held (:mod:`shockfmu.cosim.ledger`);
+their difference is energy the coupling made or destroyed.  Measured over 1 s
+(``benchmarks/bench_adaptive_accuracy.py`` systems): fixed steps of 25 us and
+0.1 ms stay at or below 1.7e-4 (the semi-active quarter car 6.8e-4, the same at
+both steps); the adaptive ball-screw run at tol 1e-3 that is 54 % off in travel
+has 1.6e-3, the fixed 1 ms ball-screw run (6 % off) 5.6e-3."""
+
+
+def bond_warnings(ledger, limit=BOND_MISMATCH_LIMIT):
+    """``warning:`` lines for power bonds whose two sides disagree by more than ``limit``.
+
+    Parameters
+    ----------
+    ledger : shockfmu.cosim.ledger.LedgerReport
+        The run's energy ledger.
+    limit : float
+        Largest ``|E_vehicle - E_mech|`` as a fraction of ``|E_mech|`` [-].
+
+    Returns
+    -------
+    list of str
+        One line per bond beyond the limit (none for a consistent run).
+
+    Examples
+    --------
+    >>> from shockfmu.cosim.ledger import BondEnergy, LedgerReport
+    >>> e = BondEnergy("damper", "car", E_mech=61.7, E_coupling=62.4, E_vehicle=61.8,
+    ...                E_harvested=27.6, E_loss=34.1, E_stored=0.0,
+    ...                interface_residual=0.6, interface_residual_abs=2.7)
+    >>> print(bond_warnings(LedgerReport([e]))[0][:62])
+    warning: absorber 'damper': the vehicle side of its bond (61.8
+    """
+    lines = []
+    for e in ledger.entries:
+        if e.E_mech is None or e.E_vehicle is None:
+            continue
+        diff = e.E_vehicle - e.E_mech
+        ref = max(abs(e.E_mech), abs(e.E_vehicle))
+        if abs(diff) > limit * ref and abs(diff) > 1e-9:
+            lines.append(
+                f"warning: absorber '{e.absorber}': the vehicle side of its bond "
+                f"({e.E_vehicle:.4g} J) and the absorber's E_mech ({e.E_mech:.4g} J) differ by "
+                f"{diff:+.3g} J ({100.0 * abs(diff) / ref:.2g} % > {100.0 * limit:g} %): "
+                f"the coupling {'destroyed' if diff > 0 else 'made'} that energy, and the "
+                "results may be far off; use a smaller step (or tolerance)")
+    return lines
 
 
 def _csv_header(names, units):

@@ -1,0 +1,111 @@
+"""Issue 10 item 4's target: the adaptive run of each shipped vehicle system reaches the
+accuracy of the fixed 0.1 ms run with fewer steps than it.
+
+Checked on short runs (0.25 s; the full car 0.1 s) against a fixed 12.5 us run.
+The reference is good enough to rank the two: the coupling error is first order,
+so the reference's own error is about 1/8 of the 0.1 ms run's; measured against
+a 6.25 us run over 0.25 s it is at most 6.9e-4 in E_mech and 2.3e-3 in travel
+(ball screw), against 8.2e-3 and 2.6e-2 for the 0.1 ms run.
+
+Errors compared, relative: E_mech and E_harvested of every absorber at the end
+(the energy totals), and the largest travel error over the run against the
+largest travel. Reported too (not compared): the largest E_mech error over the
+run against the final E_mech; the error of the cumulative work oscillates through
+zero, so its end value alone can flatter a run (ball screw: adaptive 9.9e-3
+against fixed 9.3e-3 by that measure, 6.8e-3 against 7.5e-3 at the end). "Fewer steps":
+accepted steps, as the target says; each accepted adaptive step costs three macro
+steps (one of H and two of H/2), reported in the failure messages too.
+
+Measured (default tol 1e-3): no shipped vehicle system holds it; each is a strict
+expected failure with its numbers, so the test fails as soon as one of them holds.
+The per-step error control at tol 1e-3 leaves an energy error 1.0-20 times the
+fixed run's with 20-50 % of its accepted steps. At tol 1e-4, over 1 s, the energy
+errors are 2-6 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of its accepted steps but 1.5-2.6
+times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shockfmu.cosim.master import Master
+from shockfmu.fmu.build import ensure_built
+from shockfmu.ssp.ssd import read_ssd
+
+ROOT = Path(__file__).resolve().parents[2]
+X_SIGNALS = ("vehicle.x", "car.x_fl")
+TARGET = ("E_mech", "E_harvested", "x")
+"""The errors the target compares; ``E_mech_sup`` is only reported."""
+
+
+@pytest.fixture(scope="module", autouse=True)
+def built():
+    ensure_built()
+
+
+def _run(name, algorithm, step, stop_time, **options):
+    return Master(read_ssd(ROOT / "ssp" / f"{name}.ssd"), algorithm, step=step,
+                  **options).run(stop_time, progress=False)
+
+
+def _errors(r, ref):
+    """Target errors (``E_mech``, ``E_harvested`` at the end, travel ``x``) and ``E_mech_sup``."""
+    out = {"E_mech": 0.0, "E_harvested": 0.0, "E_mech_sup": 0.0}
+    for k in ref.values:
+        kind = k.rsplit(".", 1)[-1]
+        if kind not in ("E_mech", "E_harvested"):
+            continue
+        total = ref[k][-1] - ref[k][0]
+        if total == 0.0:  # a passive damper harvests nothing
+            continue
+        out[kind] = max(out[kind], abs((r[k][-1] - r[k][0]) / total - 1.0))
+        if kind == "E_mech":
+            e = np.interp(ref.time, r.time, r[k] - r[k][0])
+            sup = float(np.max(np.abs(e - (ref[k] - ref[k][0]))) / abs(total))
+            out["E_mech_sup"] = max(out["E_mech_sup"], sup)
+    name = next(k for k in X_SIGNALS if k in ref.values)
+    x = np.interp(ref.time, r.time, r[name])
+    out["x"] = float(np.max(np.abs(x - ref[name])) / np.max(np.abs(ref[name])))
+    return out
+
+
+def _measure(name, stop_time):
+    ref = _run(name, "gauss-seidel", 1.25e-5, stop_time)
+    fixed = _run(name, "gauss-seidel", 1e-4, stop_time)
+    adaptive = _run(name, "adaptive", 1e-3, stop_time)
+    return _errors(fixed, ref), _errors(adaptive, ref), fixed, adaptive
+
+
+def _xfail(why):
+    return pytest.mark.xfail(strict=True, reason=why)
+
+
+CASES = [  # measured errors: adaptive (tol 1e-3) against fixed 0.1 ms
+    pytest.param("quarter_car_ball_screw_mmr", 0.25, id="ball_screw_mmr", marks=_xfail(
+        "E_harvested 8.2e-3 against 7.1e-3 (E_mech 6.8e-3 against 7.5e-3, travel 1.5e-2 "
+        "against 2.4e-2), 740 accepted steps against 2500")),
+    pytest.param("quarter_car_mmr", 0.25, id="mmr", marks=_xfail(
+        "E_mech 4.3e-3 against 3.0e-3, E_harvested 8.5e-3 against 4.4e-3 (travel 1.5e-2 "
+        "against 1.9e-2), 716 accepted steps against 2500")),
+    pytest.param("quarter_car_rack_pinion", 0.25, id="rack_pinion", marks=_xfail(
+        "E_mech 9.1e-3 against 4.7e-4, travel 1.7e-2 against 5.1e-3")),
+    pytest.param("quarter_car_semiactive", 0.25, id="semiactive", marks=_xfail(
+        "E_mech 1.1e-2 against 8.1e-3, travel 4.9e-2 against 1.7e-2")),
+    pytest.param("quarter_car_viscous", 0.25, id="viscous", marks=_xfail(
+        "E_mech 2.6e-3 against 4.3e-4, travel 1.2e-2 against 4.3e-3")),
+    pytest.param("full_car_mmr", 0.1, id="full_car_mmr", marks=_xfail(
+        "E_mech 5.9e-3 against 5.0e-3, E_harvested 9.8e-3 against 9.7e-3 (travel 1.4e-2 "
+        "against 1.6e-2), 513 accepted steps against 1000")),
+]
+
+
+@pytest.mark.parametrize("name, stop_time", CASES)
+def test_adaptive_reaches_fixed_accuracy_with_fewer_steps(name, stop_time):
+    fixed, adaptive, rf, ra = _measure(name, stop_time)
+    text = (f"fixed 0.1 ms {fixed}, {rf.accepted_steps} steps; adaptive {adaptive}, "
+            f"{ra.accepted_steps} accepted / {ra.rejected_steps} rejected "
+            f"({3 * (ra.accepted_steps + ra.rejected_steps)} macro steps)")
+    assert ra.accepted_steps < rf.accepted_steps, text
+    for k in TARGET:
+        assert adaptive[k] <= fixed[k], f"{k}: {text}"

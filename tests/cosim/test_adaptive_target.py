@@ -20,8 +20,8 @@ Measured (default tol 1e-3): no shipped vehicle system holds it; each is a stric
 expected failure with its numbers, so the test fails as soon as one of them holds.
 The per-step error control at tol 1e-3 leaves an energy error 1.0-20 times the
 fixed run's with 20-50 % of its accepted steps. At tol 1e-4, over 1 s, the energy
-errors are 2-6 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of its accepted steps but 1.5-2.6
-times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
+errors are 2-6 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of
+its accepted steps but 1.5-2.6 times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
 """
 
 from pathlib import Path

@@ -30,10 +30,20 @@ SSD file to a temporary folder): both hosts then pay almost nothing but their
 own overhead and that of the FMI calls, so the ratio compares the hosts; on
 the shipped quarter car both also pay the same physics of the same FMUs.
 
+``--calls`` runs each host once (pinned, no timing table) with every
+pythonfmu slave of the process instrumented: per unit, the FMI calls that
+reach the slave per macro step (``fmi2SetReal``, ``fmi2GetReal``,
+``fmi2DoStep``), the value references per call, and the wall time per macro
+step inside the slave's ``set_real``/``get_real``/``do_step`` and inside the
+core's ``step``/``evaluate`` (time in code both hosts share; the rest of a
+step is the host's own loop, ctypes or libcosim, and pythonfmu's C layer).
+The instrumentation costs time of its own, so its totals are not the timed
+run's.
+
 Run::
 
     python benchmarks/bench_cosim_vs_libcosim.py [SYSTEM.ssd] [--stop-time 10] [--repeat 5]
-                                                 [--no-observer] [--ring N]
+                                                 [--no-observer] [--ring N] [--calls]
 """
 
 import argparse
@@ -53,6 +63,74 @@ CORE = "0"
 
 
 # ----------------------------------------------------------------- children
+def instrument_slaves():
+    """Count and time the calls into every pythonfmu slave loaded later in this process.
+
+    The FMUs' Python runs in this process's interpreter (both hosts), each
+    under its bundled package ``shockfmu_rt_<hash>``; an import hook wraps
+    the slave class of each when pythonfmu imports it, whatever thread calls.
+
+    Returns
+    -------
+    dict
+        ``(unit, what) -> [calls, value references, seconds]``, filled as the run goes.
+    """
+    import collections
+    import importlib.abc
+    import importlib.machinery
+
+    stats = collections.defaultdict(lambda: [0, 0, 0.0])
+    clock = time.perf_counter
+
+    def timed(f, key, nvr):
+        def wrapper(*args):
+            t0 = clock()
+            r = f(*args)
+            row = stats[key(args[0])]
+            row[0] += 1
+            row[1] += len(args[1]) if nvr else 0
+            row[2] += clock() - t0
+            return r
+        return wrapper
+
+    def wrap(cls):
+        for name in ("set_real", "get_real", "do_step"):
+            setattr(cls, name, timed(getattr(cls, name), lambda self, n=name: (self._name, n),
+                                     name != "do_step"))
+        attach = cls._attach
+
+        def _attach(self, core):
+            unit = type(core)
+            if "_bench_timed" not in vars(unit):
+                for name in ("step", "evaluate"):
+                    if hasattr(unit, name):
+                        setattr(unit, name, timed(getattr(unit, name),
+                                                  lambda c, n=name: (c.NAME, "core." + n), False))
+                unit._bench_timed = True
+            return attach(self, core)
+
+        cls._attach = _attach
+
+    class Finder(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path, target=None):
+            if not (name.startswith("shockfmu_rt_") and name.endswith(".fmu.slave")):
+                return None
+            spec = importlib.machinery.PathFinder.find_spec(name, path)
+            if spec is None:
+                return None
+            run = spec.loader.exec_module
+
+            def exec_module(module):
+                run(module)
+                wrap(module.UnitSlave)
+
+            spec.loader.exec_module = exec_module
+            return spec
+
+    sys.meta_path.insert(0, Finder())
+    return stats
+
+
 def child_master(ssd, stop_time, algorithm):
     from shockfmu.cosim.master import Master
     from shockfmu.ssp.ssd import read_ssd
@@ -94,11 +172,14 @@ def child_libcosim(ssd, stop_time, observe=True):
 def run_child(args):
     """In the pinned process: run once, print one JSON line."""
     affinity = sorted(os.sched_getaffinity(0))
+    stats = instrument_slaves() if args.calls else None
     if args.child == "libcosim":
         out = child_libcosim(args.system, args.stop_time, observe=not args.no_observer)
     else:
         out = child_master(args.system, args.stop_time, args.child)
     out["affinity"] = affinity
+    if stats is not None:
+        out["calls"] = [[unit, what, *row] for (unit, what), row in sorted(stats.items())]
     print("RESULT " + json.dumps(out))
     return 0
 
@@ -132,6 +213,8 @@ def main(argv=None):
                     help="run libcosim without an observer (it then records nothing)")
     ap.add_argument("--ring", type=int, default=0, metavar="N",
                     help="run a ring of N pass-through units instead of SYSTEM")
+    ap.add_argument("--calls", action="store_true",
+                    help="one instrumented run per host: FMI calls per step and time in the slaves")
     ap.add_argument("--child", choices=RUNNERS, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     args.system = args.system.resolve()
@@ -171,6 +254,8 @@ def compare(args):
     from shockfmu.fmu.build import ensure_built
 
     ensure_built()  # the system files name ../fmus/<name>.fmu of the registry
+    if args.calls:
+        return print_calls(args)
     runs = {r: [] for r in RUNNERS}
     for _ in range(args.repeat):
         for r in RUNNERS:
@@ -198,6 +283,28 @@ def compare(args):
               f" {wall / base['wall']:11.2f} {cpu / base['cpu']:10.2f}"
               f" {sim / base['sim']:11.2f}")
     print("  ratios: master / libcosim (< 1: the master is faster)")
+    return 0
+
+
+def print_calls(args):
+    """One instrumented run per host on ``args.system``: the table of calls and shared time."""
+    print(f"{args.system.name}: {args.stop_time:g} s, one instrumented run per host, pinned to "
+          f"core {CORE}; per macro step: calls, value references per call, time [us]")
+    for r in RUNNERS:
+        extra = ["--calls"] + (["--no-observer"] if args.no_observer and r == "libcosim" else [])
+        rep = timed_child(r, args.system, args.stop_time, extra)
+        n = rep["steps"]
+        label = {"libcosim": "libcosim", "as-libcosim": "master (jacobi, no ft)"}.get(
+            r, f"master ({r})")
+        print(f"  {label}: {1e6 * rep['sim'] / n:.1f} us per step (sim), CPU {rep['cpu']:.2f} s")
+        shared = 0.0
+        for unit, what, calls, nvr, sec in rep["calls"]:
+            if not what.startswith("core."):
+                shared += sec
+            per = f"{nvr / calls:5.1f}" if nvr else "     "
+            print(f"    {unit + '.' + what:<26} {calls / n:6.2f} {per} {1e6 * sec / n:8.2f}")
+        print(f"    {'in the slaves':<26} {'':6} {'':5} {1e6 * shared / n:8.2f}"
+              f"  ({100 * shared / rep['sim']:.0f} % of the step)")
     return 0
 
 

@@ -314,12 +314,15 @@ class AbsorberBase(PortedUnit):
                 F = res[1]
         self._write_outputs(v, R, f_fric, F)
 
-    def _write_outputs(self, v, R, f_fric, F_mean=None):
+    def _write_outputs(self, v, R, f_fric, F_mean=None, record=False):
         """Outputs for input velocity ``v``, load ``R`` and friction ``f_fric``.
 
         ``F_mean`` is the force to report (the predicted mean of the coming
         step); ``None`` gives the instantaneous force. The electrical outputs
-        are the instantaneous values of the current state.
+        are the instantaneous values of the current state. ``record`` (after a
+        step, with an output delay) first appends the undelayed force and
+        voltage at the state's time to the delay history, so the transmission
+        force is computed once for both.
         """
         F_tr, i, omega, e_term = self._trans_force(v, R)
         if F_mean is None:
@@ -329,6 +332,8 @@ class AbsorberBase(PortedUnit):
         s = self.s
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
+            if record:
+                self._record(s["t"], F, e_term)
             F, e_term = self._delayed(s["t"], F, e_term)
         # In place (the FMU layer holds the list), in the order checked by expect_order.
         self.outputs[:_N_OUT] = (F, P_load, e_term, i, omega, s["E_harv"], s["E_mech"],
@@ -443,9 +448,7 @@ class AbsorberBase(PortedUnit):
         saved_outputs = list(out)
         self.s = new
         try:
-            if self._housing[3]:
-                self._record(new["t"], v, R)
-            self._write_outputs(v, R, f_fric)
+            self._write_outputs(v, R, f_fric, record=True)
         except (ArithmeticError, ValueError) as exc:
             self.s = old
             out[:] = saved_outputs
@@ -459,10 +462,8 @@ class AbsorberBase(PortedUnit):
             return f"non-finite result at t = {t + h:.6g} s (step h = {h:g} s)"
         return None
 
-    def _record(self, t, v, R):
-        """Append the undelayed force and voltage at ``t`` to the delay history."""
-        F_tr, _, _, e_term = self._trans_force(v, R)
-        F = F_tr + self._housing_force(v, self._accel(v))
+    def _record(self, t, F, e_term):
+        """Append the undelayed force ``F`` and voltage ``e_term`` at ``t`` to the delay history."""
         hist = self.s["hist"]
         hist.append([t, F, e_term])
         keep = t - 2.0 * self.p["t_delay"]

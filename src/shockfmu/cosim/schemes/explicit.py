@@ -56,6 +56,7 @@ class ExplicitStepper:
         self.simple = self.p == 0 and not plan.loops
         self.ft_order = plan.feedthrough_order() if self.simple else []
         self._rows = None  # bound by simple_step's first call
+        self._ft_rows = None  # the feed-through pass, bound with _rows
 
     def fixed_step(self):
         """The step function of a fixed-step run: ``f(t, h)``.
@@ -238,12 +239,13 @@ class ExplicitStepper:
         rows = self._rows
         if rows is None:
             rows = self._rows = self._bind()
+        ft_rows = self._ft_rows
         jacobi = self.jacobi
         for u, c, set_real, in_vr, n_in, inp, links, *_ in rows if jacobi else ():
             if set_real is not None:  # Jacobi: every input from t_k first
                 changed = False
-                for i, J, apply in links:
-                    val = apply(big[J])
+                for i, J, factor, offset in links:
+                    val = big[J] * factor + offset  # Connection.apply
                     if val != inp[i]:
                         inp[i] = val
                         changed = True
@@ -255,8 +257,8 @@ class ExplicitStepper:
                 keep in rows:
             if set_real is not None and not jacobi:  # Gauss-Seidel: just before the step
                 changed = False
-                for i, J, apply in links:
-                    val = apply(big[J])
+                for i, J, factor, offset in links:
+                    val = big[J] * factor + offset
                     if val != inp[i]:
                         inp[i] = val
                         changed = True
@@ -273,17 +275,37 @@ class ExplicitStepper:
                     raise u.inst.fail("fmi2GetReal", st, t + h)
             if keep:
                 u.remember_step()
+        # The feed-through pass: Plan.refresh of each unit's feed-through inputs.
         t1 = t + h
-        refresh = self.plan.refresh
-        for u in self.ft_order:
-            refresh(u, u.ft_conns, t1)
+        for u, c, set_real, in_vr, n_in, inp, links, get_real, out_vr, n_out, out in ft_rows:
+            changed = False
+            for i, J, factor, offset in links:
+                val = big[J] * factor + offset
+                if val != inp[i]:
+                    inp[i] = val
+                    changed = True
+            if changed:
+                st = set_real(c, in_vr, n_in, inp)
+                if st > WARNING:
+                    raise u.inst.fail("fmi2SetReal", st, t1)
+                if get_real is not None:
+                    st = get_real(c, out_vr, n_out, out)
+                    if st > WARNING:
+                        raise u.inst.fail("fmi2GetReal", st, t1)
 
     def _bind(self):
-        """Per unit, what :meth:`simple_step` uses, bound once."""
+        """Per unit, what :meth:`simple_step` uses, bound once; also binds the feed-through pass."""
         if self.plan.noset != 1:
             raise RuntimeError("simple_step is for runs that never roll back")
+
+        def links(conns):
+            return [(c.i, c.J, c.factor, c.offset) for c in conns]
+
+        self._ft_rows = [(u, u.c, u.set_real, u.in_vr, u.n_in, u.inp, links(u.ft_conns),
+                          u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out)
+                         for u in self.ft_order]
         return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.n_in, u.inp,
-                 [(c.i, c.J, c.apply) for c in u.conns], u.do_step,
+                 links(u.conns), u.do_step,
                  u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out, u.keep)
                 for u in self.plan.units]
 

@@ -9,6 +9,12 @@ frees them all in :meth:`FMUPool.close`, also after a failure.
 Why raw calls: fmpy's convenience methods build new ctypes arrays and a
 Python list on every call (about 2 us each); the master builds its value
 reference and value arrays once and passes them to the function pointers.
+``fmi2SetReal`` and ``fmi2GetReal`` are also kept untyped (no ``argtypes``,
+:attr:`FMUInstance.set_real_fast`, :attr:`FMUInstance.get_real_fast`): fmpy's
+typed pointers convert each argument with ``from_param`` (for the two arrays
+about 1.8 us per call); called only with ctypes objects of the declared C
+types (``c_void_p`` component, ``c_uint`` and ``c_double`` arrays,
+``c_size_t`` count), the untyped ones make the same C call without it.
 
 pythonfmu FMUs share the interpreter of the process: each FMU's slave module
 is imported afresh when its first instance is created, and the modules it
@@ -77,6 +83,13 @@ def _c_array(ctype, values):
     return arr
 
 
+def _untyped(dll, name):
+    """The function ``name`` of ``dll`` without ``argtypes``, returning an ``fmi2Status`` int."""
+    f = dll._FuncPtr((name, dll))
+    f.restype = ctypes.c_int
+    return f
+
+
 class FMUInstance:
     """One instantiated FMU of the system.
 
@@ -101,6 +114,12 @@ class FMUInstance:
         The ``fmi2Component`` pointer.
     set_real, get_real, do_step : ctypes function pointers
         ``fmi2SetReal``, ``fmi2GetReal``, ``fmi2DoStep`` of the FMU's library.
+    c_component : ctypes.c_void_p
+        The ``fmi2Component`` pointer as a ctypes object (for the untyped pointers).
+    set_real_fast, get_real_fast : ctypes function pointers
+        ``fmi2SetReal`` and ``fmi2GetReal`` without ``argtypes``: call them only
+        with ``c_component``, a ``c_uint`` array, a ``c_size_t`` and a
+        ``c_double`` array.
     """
 
     def __init__(self, interface, unzipdir):
@@ -142,6 +161,9 @@ class FMUInstance:
         self.set_real = dll.fmi2SetReal
         self.get_real = dll.fmi2GetReal
         self.do_step = dll.fmi2DoStep
+        self.c_component = ctypes.c_void_p(self.component)
+        self.set_real_fast = _untyped(dll, "fmi2SetReal")
+        self.get_real_fast = _untyped(dll, "fmi2GetReal")
         self._fn = dll
 
     # ------------------------------------------------------------ helpers

@@ -94,16 +94,20 @@ class Unit:
         self.name = inst.name
         self.inst = inst
         self.iface = inst.interface
-        self.c = inst.component
-        self.set_real = inst.set_real
-        self.get_real = inst.get_real
+        # The hot path calls fmi2SetReal/fmi2GetReal through the untyped pointers, with
+        # ctypes objects only (FMUInstance.set_real_fast): the component and the counts too.
+        self.c = inst.c_component
+        self.set_real = inst.set_real_fast
+        self.get_real = inst.get_real_fast
         self.do_step = inst.do_step
         self.in_names = list(in_names)
         self.n_in = len(in_names)
+        self.c_n_in = ctypes.c_size_t(self.n_in)
         self.in_vr = inst.vrs(in_names)
         self.inp = (ctypes.c_double * max(self.n_in, 1))()
         self.out_names = list(out_names)
         self.n_out = len(out_names)
+        self.c_n_out = ctypes.c_size_t(self.n_out)
         self.out_vr = inst.vrs(out_names)
         self.offset = offset
         if self.n_out:
@@ -235,7 +239,7 @@ class Plan:
         t : float
             Time, for the error message [s].
         """
-        st = u.set_real(u.c, u.in_vr, u.n_in, u.inp)
+        st = u.set_real(u.c, u.in_vr, u.c_n_in, u.inp)
         if st > WARNING:
             raise u.inst.fail("fmi2SetReal", st, t)
 
@@ -250,7 +254,7 @@ class Plan:
             Time, for the error message [s].
         """
         if u.n_out:
-            st = u.get_real(u.c, u.out_vr, u.n_out, u.out)
+            st = u.get_real(u.c, u.out_vr, u.c_n_out, u.out)
             if st > WARNING:
                 raise u.inst.fail("fmi2GetReal", st, t)
 
@@ -270,7 +274,7 @@ class Plan:
         if st > WARNING:
             raise u.inst.fail("fmi2DoStep", st, t)
         if u.n_out:
-            st = u.get_real(u.c, u.out_vr, u.n_out, u.out)
+            st = u.get_real(u.c, u.out_vr, u.c_n_out, u.out)
             if st > WARNING:
                 raise u.inst.fail("fmi2GetReal", st, t + h)
         if u.keep:

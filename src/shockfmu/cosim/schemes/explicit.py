@@ -301,11 +301,12 @@ class ExplicitStepper:
         def links(conns):
             return [(c.i, c.J, c.factor, c.offset) for c in conns]
 
-        self._ft_rows = [(u, u.c, u.set_real, u.in_vr, u.n_in, u.inp, links(u.ft_conns),
-                          u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out)
+        # The counts as c_size_t: Unit.set_real/get_real are untyped pointers.
+        self._ft_rows = [(u, u.c, u.set_real, u.in_vr, u.c_n_in, u.inp, links(u.ft_conns),
+                          u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out)
                          for u in self.ft_order]
-        return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.n_in, u.inp,
+        return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.c_n_in, u.inp,
                  links(u.conns), u.do_step,
-                 u.get_real if u.n_out else None, u.out_vr, u.n_out, u.out, u.keep)
+                 u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out, u.keep)
                 for u in self.plan.units]
 

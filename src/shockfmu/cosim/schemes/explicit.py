@@ -57,6 +57,7 @@ class ExplicitStepper:
         self.ft_order = plan.feedthrough_order() if self.simple else []
         self._rows = None  # bound by simple_step's first call
         self._ft_rows = None  # the feed-through pass, bound with _rows
+        self._in_rows = None  # Jacobi's input pass, bound with _rows
 
     def fixed_step(self):
         """The step function of a fixed-step run: ``f(t, h)``.
@@ -241,7 +242,7 @@ class ExplicitStepper:
             rows = self._rows = self._bind()
         ft_rows = self._ft_rows
         jacobi = self.jacobi
-        for u, c, set_real, in_vr, n_in, inp, links, *_ in rows if jacobi else ():
+        for u, c, set_real, in_vr, n_in, inp, links in self._in_rows if jacobi else ():
             if set_real is not None:  # Jacobi: every input from t_k first
                 changed = False
                 for i, J, factor, offset in links:
@@ -305,8 +306,10 @@ class ExplicitStepper:
         self._ft_rows = [(u, u.c, u.set_real, u.in_vr, u.c_n_in, u.inp, links(u.ft_conns),
                           u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out)
                          for u in self.ft_order]
-        return [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.c_n_in, u.inp,
+        rows = [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.c_n_in, u.inp,
                  links(u.conns), u.do_step,
                  u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out, u.keep)
                 for u in self.plan.units]
+        self._in_rows = [r[:7] for r in rows]  # Jacobi's input pass
+        return rows
 

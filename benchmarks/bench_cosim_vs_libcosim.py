@@ -30,7 +30,7 @@ lets a thread that wakes from such a wait run ahead of processes that kept
 computing, so libcosim's wall time stays near its CPU time while the master
 (one thread that never waits) gets only its fair share of the core. At a load
 average of 6 to 9 on the two cores, 30 s at 25 us, libcosim's wall time was
-1.05 times its CPU time and the master's 3 to 4 times.
+1.05 times its CPU time and the master's 1.5 to 3 times.
 
 ``--ring N`` runs, instead of a system file, a ring of ``N`` do-nothing
 pass-through units (the system of ``bench_master_overhead.py``, written as an

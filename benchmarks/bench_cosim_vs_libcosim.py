@@ -24,13 +24,11 @@ which divided by the number of macro steps is the time per macro step
 interleaved (libcosim, Jacobi, Gauss-Seidel, repeated) so that a drift of the
 machine's speed touches all three alike; medians are printed.
 
-On a core that other processes load, compare the CPU ratios: libcosim
-hands every step to a worker thread and waits for it, and Linux's scheduler
-lets a thread that wakes from such a wait run ahead of processes that kept
-computing, so libcosim's wall time stays near its CPU time while the master
-(one thread that never waits) gets only its fair share of the core. At a load
-average of 6 to 9 on the two cores, 30 s at 25 us, libcosim's wall time was
-1.05 times its CPU time and the master's 1.5 to 3 times.
+On a core that other processes load, compare the CPU ratios: the wall time
+then measures mostly how the scheduler shared the core. In three sessions of
+30 s at 25 us (load average 4 to 9 on two cores), wall time over CPU time was
+1.05 to 1.4 for libcosim (which hands every step to a worker thread and waits
+for it) and 1.04 to 3 for the master, in no fixed order from run to run.
 
 ``--ring N`` runs, instead of a system file, a ring of ``N`` do-nothing
 pass-through units (the system of ``bench_master_overhead.py``, written as an

@@ -27,8 +27,8 @@ machine's speed touches all three alike; medians are printed.
 On a core that other processes load, compare the CPU ratios: the wall time
 then measures mostly how the scheduler shared the core. In three sessions of
 30 s at 25 us (load average 4 to 9 on two cores), wall time over CPU time was
-1.05 to 1.4 for libcosim (which hands every step to a worker thread and waits
-for it) and 1.04 to 3 for the master, in no fixed order from run to run.
+1.05 to 1.9 for libcosim (which hands every step to a worker thread and waits
+for it) and 1.04 to 3.9 for the master, in no fixed order from run to run.
 
 ``--ring N`` runs, instead of a system file, a ring of ``N`` do-nothing
 pass-through units (the system of ``bench_master_overhead.py``, written as an

@@ -72,7 +72,9 @@ def test_within_ratings_no_warning(mmr_fmu):
 
 def test_semiactive_system_reports_its_exceedance(tmp_path):
     # The skyhook switches the MMR from 1000 ohm to 19 ohm while the flywheel side spins
-    # fast: the shipped system goes beyond the 150 W motor's ratings, and says so.
+    # fast: the shipped system goes beyond the 150 W motor's ratings, and says so. One
+    # second of road is enough: it counts 7 excursions by then (the first at 9 ms, the
+    # rest from 0.15 s on; P_peak 1956 W against the 150 W rating).
     import csv
     import subprocess
     import sys
@@ -80,8 +82,8 @@ def test_semiactive_system_reports_its_exceedance(tmp_path):
 
     root = Path(__file__).parents[2]
     subprocess.run([sys.executable, "-m", "shockfmu.cli", "cosim",
-                    str(root / "ssp" / "quarter_car_semiactive.ssd"), "--stop-time", "13",
+                    str(root / "ssp" / "quarter_car_semiactive.ssd"), "--stop-time", "1",
                     "--out", str(tmp_path)], check=True, capture_output=True, cwd=root)
     rows = list(csv.reader(open(tmp_path / "results.csv")))
     k = rows[0].index("absorber.n_over_rating [1]")
-    assert float(rows[-1][k]) >= 1.0
+    assert float(rows[-1][k]) >= 3.0

@@ -46,6 +46,16 @@ def test_clean_data_gives_none(tmp_path, variant):
     assert rep.gain["force_nrmse_reduction"] == pytest.approx(0.0)
 
 
+# Cause, measured: at 2 ms a core driven as a host drives the FMU (the sample's velocity held
+# over the interval before it) leads the same core driven finely by about half a sample: the
+# 40 mH core's voltage on uniform 2 ms samples differs from its run at 0.1 ms steps (velocity
+# interpolated) by 1.6 % of its RMS, 0.09 % with the interval's midpoint velocity held; three
+# times the 0.5 % voltage noise. The coil's one lag parameter does not take that up, the
+# contact's two shape parameters do: held-out voltage NRMSE 0.0062 (coil) against 0.0050
+# (compliance). Neither the jitter nor the screening's h_max is the cause: uniform 2 ms samples
+# give 0.0058 against 0.0048, and h_max at a tenth of a sample gives the coil's 0.0062 again.
+# Holding the midpoint velocity in identify brings the coil to 0.0053, compliance to 0.0051
+# (still first, by 0.009 in score), so a fix needs more than the hold.
 @pytest.mark.xfail(strict=True, reason=(
     "open: since the screening is the physics core, voltage-only jittered 500 Hz data of a "
     "40 mH coil is named compliance (the contact core's lagging driven speed) instead of "

@@ -62,9 +62,14 @@ def dead_zone_margin(lead, d_p, mu_t, mu_b):
     float
         The margin [-]; ``-inf`` when ``mu_t mu_b >= 1``.
     """
-    if mu_t * mu_b >= 1.0:
-        return -math.inf
-    return math.tan(lead_angle(lead, d_p)) - (mu_t + mu_b) / (1.0 - mu_t * mu_b)
+    tan_t, bound = _dead_zone_terms(lead, d_p, mu_t, mu_b)
+    return tan_t - bound
+
+
+def _dead_zone_terms(lead, d_p, mu_t, mu_b):
+    """``(tan(theta), (mu_t + mu_b) / (1 - mu_t mu_b))``, the bound ``inf`` when ``mu_t mu_b >= 1``."""
+    bound = (mu_t + mu_b) / (1.0 - mu_t * mu_b) if mu_t * mu_b < 1.0 else math.inf
+    return math.tan(lead_angle(lead, d_p)), bound
 
 
 def check_dead_zone(lead, d_p, mu_t, mu_b):
@@ -97,8 +102,7 @@ def check_dead_zone(lead, d_p, mu_t, mu_b):
     ...
     shockfmu.errors.DesignError: ball screw inside its dead zone: tan(theta) = 0.07317 <= (mu_t + mu_b)/(1 - mu_t mu_b) = 0.2052 with lead = 0.00508 m, d_p = 0.022098 m, mu_t = 0.2, mu_b = 0.005; the nut cannot drive the shaft (thesis ch. 5.2.2)
     """
-    tan_t = math.tan(lead_angle(lead, d_p))
-    bound = (mu_t + mu_b) / (1.0 - mu_t * mu_b) if mu_t * mu_b < 1.0 else math.inf
+    tan_t, bound = _dead_zone_terms(lead, d_p, mu_t, mu_b)
     if not tan_t > bound:
         raise DesignError(
             f"ball screw inside its dead zone: tan(theta) = {tan_t:.4g} <= "

@@ -322,8 +322,7 @@ def input_gains(variant, p, R_load):
     values = {"x": 0.0, "v": 1.0, "R_load": float(R_load), "R_jounce": 0.0, "R_rebound": 0.0}
     core.inputs[:] = [values[v.name] for v in core.INPUTS]
     core.evaluate()
-    names = [o.name for o in core.OUTPUTS]
-    return float(core.outputs[names.index("F")]), float(core.outputs[names.index("V_gen")])
+    return float(core.outputs[core.OUT.F]), float(core.outputs[core.OUT.V_gen])
 
 
 def input_damping(variant, p, R_load):

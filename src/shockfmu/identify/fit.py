@@ -190,12 +190,13 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
         Training loss (sum of the channels' squared NRMSE), coefficients and,
         with ``predict``, predictions.
     """
-    if not predict and not all(m.any() for m in masks) and any(m.any() for m in masks):
+    if not predict:
         # a record without a training sample (the held-out file of a fold) adds no row
         # to the least squares: its core runs are left out
         keep = [i for i, m in enumerate(masks) if m.any()]
-        records = [records[i] for i in keep]
-        masks = [masks[i] for i in keep]
+        if 0 < len(keep) < len(masks):
+            records = [records[i] for i in keep]
+            masks = [masks[i] for i in keep]
     recs = records
     if limit is not None and any(len(r) > limit for r in records):
         recs = [_prefix(r, limit) for r in records]

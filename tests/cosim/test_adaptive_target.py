@@ -18,10 +18,13 @@ steps (one of H and two of H/2), reported in the failure messages too.
 
 Measured (default tol 1e-3): no shipped vehicle system holds it; each is a strict
 expected failure with its numbers, so the test fails as soon as one of them holds.
-The per-step error control at tol 1e-3 leaves an energy error 1.0-20 times the
-fixed run's with 20-50 % of its accepted steps. At tol 1e-4, over 1 s, the energy
-errors are 2-6 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of
-its accepted steps but 1.5-2.6 times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
+The per-step error control at tol 1e-3 leaves an energy error 1.1-14 times the
+fixed run's with 25-52 % of its accepted steps (1.0-20 times before the cores paid
+the inertia impulse that a changed step leaves undelivered,
+``test_variable_step_momentum.py``; rack-pinion E_mech 9.1e-3 then, 6.7e-3 now).
+At tol 1e-4, over 1 s (measured before that change), the energy errors are 2-6
+times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of its accepted
+steps but 1.5-2.6 times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
 """
 
 from pathlib import Path
@@ -83,20 +86,22 @@ def _xfail(why):
 
 CASES = [  # measured errors: adaptive (tol 1e-3) against fixed 0.1 ms
     pytest.param("quarter_car_ball_screw_mmr", 0.25, id="ball_screw_mmr", marks=_xfail(
-        "E_harvested 8.2e-3 against 7.1e-3 (E_mech 6.8e-3 against 7.5e-3, travel 1.5e-2 "
-        "against 2.4e-2), 740 accepted steps against 2500")),
+        "E_harvested 1.6e-2 against 7.1e-3 (E_mech 2.1e-3 against 7.5e-3, travel 1.4e-2 "
+        "against 2.4e-2), 753 accepted steps against 2500")),
     pytest.param("quarter_car_mmr", 0.25, id="mmr", marks=_xfail(
-        "E_mech 4.3e-3 against 3.0e-3, E_harvested 8.5e-3 against 4.4e-3 (travel 1.5e-2 "
-        "against 1.9e-2), 716 accepted steps against 2500")),
+        "E_harvested 1.5e-2 against 4.4e-3 (E_mech 2.5e-3 against 3.0e-3, travel 1.7e-2 "
+        "against 1.9e-2), 722 accepted steps against 2500")),
     pytest.param("quarter_car_rack_pinion", 0.25, id="rack_pinion", marks=_xfail(
-        "E_mech 9.1e-3 against 4.7e-4, travel 1.7e-2 against 5.1e-3")),
+        "E_mech 6.7e-3 against 4.7e-4, E_harvested 2.6e-3 against 1.7e-3, travel 1.4e-2 "
+        "against 5.1e-3")),
     pytest.param("quarter_car_semiactive", 0.25, id="semiactive", marks=_xfail(
-        "E_mech 1.1e-2 against 8.1e-3, travel 4.9e-2 against 1.7e-2")),
+        "E_harvested 2.0e-2 against 1.4e-2, travel 5.1e-2 against 1.7e-2 (E_mech 5.4e-3 "
+        "against 8.1e-3)")),
     pytest.param("quarter_car_viscous", 0.25, id="viscous", marks=_xfail(
         "E_mech 2.6e-3 against 4.3e-4, travel 1.2e-2 against 4.3e-3")),
     pytest.param("full_car_mmr", 0.1, id="full_car_mmr", marks=_xfail(
-        "E_mech 5.9e-3 against 5.0e-3, E_harvested 9.8e-3 against 9.7e-3 (travel 1.4e-2 "
-        "against 1.6e-2), 513 accepted steps against 1000")),
+        "E_mech 5.6e-3 against 5.0e-3, E_harvested 9.9e-3 against 9.7e-3 (travel 1.2e-2 "
+        "against 1.6e-2), 519 accepted steps against 1000")),
 ]
 
 

@@ -31,6 +31,15 @@ The force port, read
   ``sum F v_held h`` then differs from ``E_mech`` only by the rectangle rule's
   error, which vanishes with the step.
 
+Either report gives a jump's inertia force for a hold as long as the last
+step, so that held over it the host receives the impulse ``m dv``. When the
+host's next step is longer or shorter (an adaptive master), the core books
+what that hold left undelivered, or delivered twice, and adds it to the
+following reports at the rate ``debt / tau`` (``tau`` the longer of the two
+holds) until it is paid: the host then receives every jump's impulse whatever
+its steps. With equal steps the debt is exactly 0 and the reports are as
+above.
+
 Energy ledger (every term a state, so get/set state restores it)::
 
     E_mech = E_harvested + E_loss + (E_stored(t) - E_stored(0))
@@ -127,6 +136,9 @@ class AbsorberBase(PortedUnit):
         message or ``None``.
     ``_trans_stored()``
         stored energy [J] of the transmission (kinetic, magnetic, elastic).
+    ``_trans_rigid_mass()`` (optional)
+        mass [kg] of the transmission that moves rigidly with the input and
+        whose force ``_trans_force`` reports through :meth:`_accel` (default 0).
     """
 
     NAME = "absorber"
@@ -157,6 +169,13 @@ class AbsorberBase(PortedUnit):
             "v_prev": 0.0,  # input velocity of the previous step [m/s]
             "h_prev": 0.0,  # length of the previous step [s]
             "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
+            # The inertia force last reported (what the host holds): a jump's part
+            # a_held [m/s^2] meant for a hold of h_held [s] (0: none yet), and a
+            # catch-up part debt / tau [m/s / s] (see _advance).
+            "a_held": 0.0,
+            "h_held": 0.0,
+            "debt": 0.0,
+            "tau": 0.0,
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -308,10 +327,14 @@ class AbsorberBase(PortedUnit):
         self._trial = None
         F = None
         if h > 0.0:
-            res = self._advance(s["t"], h, v, R, f_fric)
+            held = ((v - s["v_prev"]) / h, h, s["debt"], s["tau"])
+            res = self._advance(s["t"], h, v, R, f_fric, held=held)
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
                 F = res[1]
+                if held[3] > 0.0:
+                    F += self._rigid_mass() * held[2] / held[3]
+                s["a_held"], s["h_held"], s["debt"], s["tau"] = held
         self._write_outputs(v, R, f_fric, F)
 
     def _write_outputs(self, v, R, f_fric, F_mean=None, record=False):
@@ -358,7 +381,7 @@ class AbsorberBase(PortedUnit):
         return hist[0][1], hist[0][2]
 
     # --- stepping -------------------------------------------------------------
-    def _advance(self, t, h, v, R, f_fric):
+    def _advance(self, t, h, v, R, f_fric, held=None):
         """The step from ``t`` over ``h`` with ``v``, ``R`` held, on a copy of the state.
 
         Every force acts at the held velocity ``v``, so the work of the step is
@@ -400,7 +423,20 @@ class AbsorberBase(PortedUnit):
             s["E_mech"] += F_mean * v * h
             s["E_harv"] += E_load
             s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
-            s["a_last"] = dv / (s["h_prev"] or h)  # (this step's own on the first step)
+            # Momentum of the rigid inertia terms. The report the host held over this
+            # step meant to deliver a_held * h_held plus its debt over tau; what a hold
+            # of a different h left undelivered (or delivered twice) is the new debt,
+            # added to the next reports at the rate debt / tau until it is paid, so a
+            # changing step delivers every jump's impulse m dv. Equal steps: debt 0.
+            a_h, h_h, d_h, tau_h = held if held is not None else (
+                s["a_held"], s["h_held"], s["debt"], s["tau"])
+            debt = a_h * (h_h - h) if h_h > 0.0 else 0.0
+            if tau_h > 0.0:
+                debt += d_h * (1.0 - h / tau_h)
+            tau = max(h_h, h)
+            h_div = s["h_prev"] or h  # (this step's own on the first step)
+            s["a_last"] = dv / h_div + debt / tau
+            s["a_held"], s["h_held"], s["debt"], s["tau"] = dv / h_div, h_div, debt, tau
             s["v_prev"] = v
             s["h_prev"] = h
             s["t"] = t + h
@@ -470,7 +506,14 @@ class AbsorberBase(PortedUnit):
         while len(hist) > 2 and hist[1][0] < keep:
             hist.pop(0)
 
+    def _rigid_mass(self):
+        """Mass moving rigidly with the input [kg]: the rack's and the transmission's."""
+        return self.p["m_rack"] + self._trans_rigid_mass()
+
     # --- subclass hooks (documented in the class docstring) --------------------
+    def _trans_rigid_mass(self):
+        return 0.0
+
     def _init_transmission(self):
         pass
 

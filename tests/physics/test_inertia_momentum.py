@@ -77,5 +77,5 @@ def test_equal_steps_report_m_dv_over_h():
         inp[int(core.IN.v)] = v
         assert core.step(k * H, H) is None
         assert out[int(core.OUT.F)] == 2.0 * (v - v_prev) / H
-        assert core.s["debt"] == 0.0
+        assert core.s["held"][2] == 0.0  # no debt
         v_prev = v

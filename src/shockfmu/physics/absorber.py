@@ -169,13 +169,10 @@ class AbsorberBase(PortedUnit):
             "v_prev": 0.0,  # input velocity of the previous step [m/s]
             "h_prev": 0.0,  # length of the previous step [s]
             "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
-            # The inertia force last reported (what the host holds): a jump's part
-            # a_held [m/s^2] meant for a hold of h_held [s] (0: none yet), and a
-            # catch-up part debt / tau [m/s / s] (see _advance).
-            "a_held": 0.0,
-            "h_held": 0.0,
-            "debt": 0.0,
-            "tau": 0.0,
+            # The inertia force last reported (what the host holds), (a, h_a, debt, tau):
+            # a jump's part a [m/s^2] meant for a hold of h_a [s] (0: none yet), and a
+            # catch-up part debt / tau [m/s over s] (see _advance).
+            "held": (0.0, 0.0, 0.0, 0.0),
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -327,14 +324,15 @@ class AbsorberBase(PortedUnit):
         self._trial = None
         F = None
         if h > 0.0:
-            held = ((v - s["v_prev"]) / h, h, s["debt"], s["tau"])
+            _, _, debt, tau = s["held"]
+            held = ((v - s["v_prev"]) / h, h, debt, tau)
             res = self._advance(s["t"], h, v, R, f_fric, held=held)
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
                 F = res[1]
-                if held[3] > 0.0:
-                    F += self._rigid_mass() * held[2] / held[3]
-                s["a_held"], s["h_held"], s["debt"], s["tau"] = held
+                if tau > 0.0:
+                    F += self._rigid_mass() * debt / tau
+                s["held"] = held
         self._write_outputs(v, R, f_fric, F)
 
     def _write_outputs(self, v, R, f_fric, F_mean=None, record=False):
@@ -428,15 +426,20 @@ class AbsorberBase(PortedUnit):
             # of a different h left undelivered (or delivered twice) is the new debt,
             # added to the next reports at the rate debt / tau until it is paid, so a
             # changing step delivers every jump's impulse m dv. Equal steps: debt 0.
-            a_h, h_h, d_h, tau_h = held if held is not None else (
-                s["a_held"], s["h_held"], s["debt"], s["tau"])
-            debt = a_h * (h_h - h) if h_h > 0.0 else 0.0
-            if tau_h > 0.0:
-                debt += d_h * (1.0 - h / tau_h)
-            tau = max(h_h, h)
             h_div = s["h_prev"] or h  # (this step's own on the first step)
-            s["a_last"] = dv / h_div + debt / tau
-            s["a_held"], s["h_held"], s["debt"], s["tau"] = dv / h_div, h_div, debt, tau
+            a = dv / h_div
+            a_h, h_h, d_h, tau_h = s["held"] if held is None else held
+            if h == h_h and not d_h:
+                # The usual case, the step the report assumed and nothing owed: debt 0.
+                s["a_last"] = a
+                s["held"] = (a, h_div, 0.0, h)
+            else:
+                debt = a_h * (h_h - h) if h_h > 0.0 else 0.0
+                if tau_h > 0.0:
+                    debt += d_h * (1.0 - h / tau_h)
+                tau = max(h_h, h)
+                s["a_last"] = a + debt / tau
+                s["held"] = (a, h_div, debt, tau)
             s["v_prev"] = v
             s["h_prev"] = h
             s["t"] = t + h

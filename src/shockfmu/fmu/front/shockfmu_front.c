@@ -113,6 +113,15 @@ static int g_python_ready;         /* CPython entry points resolved, interpreter
 static pthread_key_t g_tstate_key; /* this thread's own thread state, released at exit */
 static int g_key_made;
 static __thread int t_ready;       /* this thread has a thread state */
+static int g_live;                 /* instances of pythonfmu's library not yet freed */
+/* pythonfmu's finalizePythonInterpreter: drops the library's shared PyState. Its
+ * own destructor calls it again when the library goes, and at process exit that
+ * is after exit() has destroyed the static holding the PyState: it then reads the
+ * freed object (valgrind: "Invalid read ... finalizePythonInterpreter", from
+ * _dl_fini), which corrupted the heap of some Python hosts at exit ("corrupted
+ * double-linked list"). Called here when the last instance is freed, while every
+ * static is alive, it leaves nothing for that late call to touch. */
+static void (*g_inner_release)(void);
 
 /* Forwarded entry points of the export library, by FMI name. */
 #define FMI_FUNCTIONS(X)                                                                 \
@@ -361,6 +370,7 @@ static int load_inner(char *msg, size_t n)
     }
     FMI_FUNCTIONS(RESOLVE)
 #undef RESOLVE
+    g_inner_release = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");  /* optional */
     g_inner = lib;
     return 0;
 }
@@ -512,6 +522,9 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
         free(w);
         return NULL;
     }
+    pthread_mutex_lock(&g_lock);
+    g_live++;
+    pthread_mutex_unlock(&g_lock);
     return w;
 }
 
@@ -523,6 +536,10 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     Instance *w = c;
     ((void (*)(fmi2Component))inner.fmi2FreeInstance)(w->inner);
     free(w);
+    pthread_mutex_lock(&g_lock);
+    if (--g_live == 0 && g_inner_release != NULL)
+        g_inner_release(); /* the next fmi2Instantiate makes a new PyState */
+    pthread_mutex_unlock(&g_lock);
 }
 
 /* Every other function: make sure of the thread state, then forward to pythonfmu's

@@ -157,6 +157,9 @@ class AbsorberBase(PortedUnit):
         # Stribeck arguments after v, and (m_rack, F_hyst, F_offset, output delay on).
         self._friction = (p["F_c"], p["F_s"], p["v_s"], p["q_s"], p["k_v"])
         self._housing = (p["m_rack"], p["F_hyst"], p["F_offset"], p["t_delay"] > 0.0)
+        # Mass moving rigidly with the input [kg], the rack's and the transmission's:
+        # what the catch-up term of a re-read force (evaluate) multiplies.
+        self._m_rigid = p["m_rack"] + self._trans_rigid_mass()
         self.inputs = [v.start for v in self.INPUTS]
         self.outputs = [0.0] * len(self.OUTPUTS)
         self.reset()
@@ -330,8 +333,8 @@ class AbsorberBase(PortedUnit):
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
                 F = res[1]
-                if tau > 0.0:
-                    F += self._rigid_mass() * debt / tau
+                if debt:  # (tau > 0 whenever a debt was booked)
+                    F += self._m_rigid * debt / tau
                 s["held"] = held
         self._write_outputs(v, R, f_fric, F)
 
@@ -422,10 +425,11 @@ class AbsorberBase(PortedUnit):
             s["E_harv"] += E_load
             s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
             # Momentum of the rigid inertia terms. The report the host held over this
-            # step meant to deliver a_held * h_held plus its debt over tau; what a hold
-            # of a different h left undelivered (or delivered twice) is the new debt,
-            # added to the next reports at the rate debt / tau until it is paid, so a
-            # changing step delivers every jump's impulse m dv. Equal steps: debt 0.
+            # step, held = (a, h_a, debt, tau), meant to deliver a * h_a plus its debt
+            # (at debt / tau); what a hold of a different h left undelivered (or delivered
+            # twice) is the new debt, added to the next reports at the rate debt / tau
+            # until it is paid, so a changing step delivers every jump's impulse m dv.
+            # Equal steps: debt 0.
             h_div = s["h_prev"] or h  # (this step's own on the first step)
             a = dv / h_div
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
@@ -508,10 +512,6 @@ class AbsorberBase(PortedUnit):
         keep = t - 2.0 * self.p["t_delay"]
         while len(hist) > 2 and hist[1][0] < keep:
             hist.pop(0)
-
-    def _rigid_mass(self):
-        """Mass moving rigidly with the input [kg]: the rack's and the transmission's."""
-        return self.p["m_rack"] + self._trans_rigid_mass()
 
     # --- subclass hooks (documented in the class docstring) --------------------
     def _trans_rigid_mass(self):

@@ -25,6 +25,22 @@ the inertia impulse that a changed step leaves undelivered,
 At tol 1e-4, over 1 s (measured before that change), the energy errors are 2-6
 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of its accepted
 steps but 1.5-2.6 times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
+
+Tried and not kept: leaving the absorbers' cumulative energies out of step doubling
+(they start at zero, so measured against the largest magnitude so far they hold the
+start to microsecond steps). Over 0.25 s (full car 0.1 s), with the energies' error
+taken as its largest over the run (as the travel's), the six systems meet the target at
+tol 1e-4 except the full car (travel 1.7e-2 against 1.6e-2). The misses move with the
+tolerance: at 9e-5 the mmr (E_mech 6.0e-3 against 5.7e-3), the ball screw (1.0e-2
+against 9.3e-3) and the semi-active car (travel 2.3e-2 against 1.7e-2) miss, at 8e-5
+the full car (travel 1.7e-2), at 7e-5 and 6e-5 the rack-pinion's steps (2545 and 2885
+accepted against 2500). By the energies' end values the mmr misses at every tol from
+1e-4 to 3e-5 (E_mech 4.9e-3 to 2.0e-3 against 3.0e-3, the latter with 2935 steps). No
+one tolerance holds for all six, each accepted step costs three macro steps; and the
+clutch engagements are then no longer refined (``quarter_car_mmr`` over 0.3 s: median
+step 93 us where the force changes fastest against 283 us elsewhere, 7 us against
+212 us with the energies compared, ``test_adaptive_systems.py``): the vehicle's states
+do not see the engagement at that step.
 """
 
 from pathlib import Path

@@ -56,6 +56,13 @@ def test_clean_data_gives_none(tmp_path, variant):
 # give 0.0058 against 0.0048, and h_max at a tenth of a sample gives the coil's 0.0062 again.
 # Holding the midpoint velocity in identify brings the coil to 0.0053, compliance to 0.0051
 # (still first, by 0.009 in score), so a fix needs more than the hold.
+# Measured since (the 40 mH core with the inductance fit's parameters, true motion, k_e scaled
+# by least squares, L free): the hold's error is first order in the substep, not in h_max:
+# 0.42 %, 0.22 %, 0.15 % and 0.11 % of the voltage RMS with 1, 2, 3 and 4 substeps per sample
+# (x and v interpolated linearly); L = 40 mH held at the midpoint velocity leaves 0.026 %. So
+# substeps would need N >= 4 (N times the cost) to come under a fifth of the noise, where a
+# second-order hold costs nothing extra: the cores integrating the input as a ramp over each
+# step (a first-order hold) is the fix, not more substeps of the zero-order hold.
 @pytest.mark.xfail(strict=True, reason=(
     "open: since the screening is the physics core, voltage-only jittered 500 Hz data of a "
     "40 mH coil is named compliance (the contact core's lagging driven speed) instead of "

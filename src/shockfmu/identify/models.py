@@ -370,7 +370,7 @@ def run(variant, params, inputs, rec):
         return hit[1]
     core = registry.make(variant, **params)
     out = drive(core, rec.t, rec.x, rec.v, R_load=inputs["R_load"],
-                R_jounce=inputs["R_jounce"], R_rebound=inputs["R_rebound"])
+                R_jounce=inputs["R_jounce"], R_rebound=inputs["R_rebound"], sampled=True)
     res = {"F": np.asarray(out["F"]), "V": np.asarray(out["V_gen"])}
     _RUNS[key] = (rec, res)
     _ORDER.append(key)

@@ -147,6 +147,20 @@ class AbsorberBase(PortedUnit):
     INPUTS = ()
     OUTPUTS = ABSORBER_OUTPUTS
 
+    sampled = False
+    """Report the rigid inertia terms for samples, not for a host's hold (``False``: a host).
+
+    A host holds the force it reads over its next step, so after a step the
+    inertia force of the step's velocity jump is reported for a hold as long as
+    the previous step, with what a hold of another length left undelivered
+    added to the next reports (see the module docstring). Outputs compared with
+    samples of a measured trajectory want the physical backward difference
+    instead: the jump over the step just taken, ``dv / h``, and no catch-up.
+    With equal steps the two are the same numbers; over unevenly spaced samples
+    (a logger's jittered time stamps) the host's report is off by the ratio of
+    two intervals in every sample. :func:`~shockfmu.physics.trajectory.drive`
+    sets it for identification (``sampled=True``)."""
+
     def __init__(self, **params):
         self.p = check_parameters(self.PARAMETERS, params)
         p = self.p
@@ -430,10 +444,10 @@ class AbsorberBase(PortedUnit):
             # twice) is the new debt, added to the next reports at the rate debt / tau
             # until it is paid, so a changing step delivers every jump's impulse m dv.
             # Equal steps: debt 0.
-            h_div = s["h_prev"] or h  # (this step's own on the first step)
+            h_div = h if self.sampled else (s["h_prev"] or h)  # (first step: its own)
             a = dv / h_div
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
-            if h == h_h and not d_h:
+            if self.sampled or (h == h_h and not d_h):
                 # The usual case, the step the report assumed and nothing owed: debt 0.
                 s["a_last"] = a
                 s["held"] = (a, h_div, 0.0, h)

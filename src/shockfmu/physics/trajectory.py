@@ -17,7 +17,10 @@ For samples ``(t_k, x_k, v_k)``, ``k = 0 .. n-1``:
 
 So the velocity held over ``[t_k, t_{k+1})`` is the one measured at the end
 of the interval, and a feed-through term (damping, friction) is reported
-with the velocity of its own sample. An FMU in fmpy gives the same numbers
+with the velocity of its own sample. With ``sampled=True`` the inertia terms
+are the velocity change over the interval before the sample divided by that
+interval (a host's report divides by the interval before that one, see
+:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`). An FMU in fmpy gives the same numbers
 when its inputs at step ``k`` are sample ``k + 1`` and its outputs are read
 after ``fmi2DoStep`` (the test ``tests/identify/test_identify_closed_loop.py``
 does exactly this).
@@ -26,7 +29,8 @@ does exactly this).
 from shockfmu.errors import ParameterError
 
 
-def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F", "V_gen")):
+def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F", "V_gen"),
+          sampled=False):
     """Outputs of ``core`` along a trajectory.
 
     Parameters
@@ -41,6 +45,11 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
         :func:`~shockfmu.physics.ports.external_resistance`).
     outputs : tuple of str
         Output names to return.
+    sampled : bool, optional
+        Report the rigid inertia terms for samples of a measured trajectory
+        (:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`): the same
+        numbers on evenly spaced samples, the physical ones on uneven ones;
+        ``False`` gives exactly what an FMU host reads.
 
     Returns
     -------
@@ -66,6 +75,7 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
         idx = [names.index(o) for o in outputs]
     except ValueError:
         raise ParameterError(f"outputs = {outputs!r}: the core has {names}") from None
+    core.sampled = bool(sampled)
     inp = core.inputs
     port = core.IN  # the absorber's input table (ports.ABSORBER_IN), generated from INPUTS
     ix, iv = int(port.x), int(port.v)  # plain ints in the loop below

@@ -15,14 +15,18 @@ inertia reported for samples; ``benchmarks/bench_input_hold.py`` with and withou
 (``AbsorberBase.sampled``): the jump over the interval before the sample, divided by
 that interval, no catch-up; on evenly spaced samples the same numbers as before.
 
+The displacement's derivatives had a second, smaller fault on uneven samples: the
+uniform grid they are computed on could overshoot the last sample, where the linear
+interpolation then held the displacement constant and the end match took that for the
+motion's end slope. The grid now runs from the first sample to the last.
+
 Bound: ``none`` is named, and the jittered record's calibrated baseline comes within
-1.6 times the uniform record's held-out force NRMSE (the same model fitted to the
-same motion). Measured: 1.45 (rack-pinion, 0.0139 against 0.0096) and 1.27 (MMR,
-0.0210 against 0.0166). The rack-pinion's excess sits in the record's last ten
-samples (errors of 25-45 N there, about 2.4 N elsewhere): the velocity derived
-from unevenly sampled displacement bends away at the end of the record (its
-slope off by about 0.15 m/s^2, 37 N on the reflected 250 kg), which this change
-does not touch.
+1.4 times the uniform record's held-out force NRMSE (the same model fitted to the same
+motion). Measured: 1.24 (rack-pinion, 0.0119 against 0.0096) and 1.15 (MMR, 0.0190
+against 0.0166); 1.45 and 1.27 with the overshooting grid. The rack-pinion's excess
+sits in the record's last ten samples (errors of 17-40 N there, about 2.3 N elsewhere):
+the velocity derived from unevenly sampled displacement still bends away at the end
+(0.9 mm/s over the last twelve samples, against a smooth 0.2 mm/s on uniform samples).
 """
 
 import numpy as np
@@ -57,7 +61,7 @@ def test_jittered_time_stamps_give_the_uniform_result(tmp_path, variant):
     e_u = uniform.calib["baseline"]["metrics"]["force_nrmse"]
     e_j = jittered.calib["baseline"]["metrics"]["force_nrmse"]
     assert jittered.verdict == "none", [(c.effect, round(c.score, 3)) for c in jittered.ranked]
-    assert e_j <= 1.6 * e_u, (e_j, e_u)
+    assert e_j <= 1.4 * e_u, (e_j, e_u)
 
 
 def test_fmu_check_refuses_jittered_data_with_a_message(tmp_path, capsys):

@@ -491,8 +491,12 @@ def spectral_derivatives(t, x, sigma, f_min=0.0, end_window=0.05):
     if uniform:
         tt, xx, dt = t, x, float(h.mean())
     else:
-        dt = float(np.median(h))
-        tt = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+        # A uniform grid from the first sample to the last, its interval the nearest to
+        # the median: a grid that overshot the last sample would hold x constant there
+        # (np.interp), and the end match would take that for the motion's end slope.
+        n_int = max(int(round((t[-1] - t[0]) / float(np.median(h)))), 1)
+        tt = np.linspace(t[0], t[-1], n_int + 1)
+        dt = float(tt[1] - tt[0])
         xx = np.interp(tt, t, x)
     n = len(xx)
     trend, dtrend, ddtrend = _end_match(tt, xx, end_window)

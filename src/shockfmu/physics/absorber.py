@@ -444,7 +444,7 @@ class AbsorberBase(PortedUnit):
             # twice) is the new debt, added to the next reports at the rate debt / tau
             # until it is paid, so a changing step delivers every jump's impulse m dv.
             # Equal steps: debt 0.
-            h_div = h if self.sampled else (s["h_prev"] or h)  # (first step: its own)
+            h_div = self._jump_interval(h)
             a = dv / h_div
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
             if self.sampled or (h == h_h and not d_h):
@@ -466,6 +466,14 @@ class AbsorberBase(PortedUnit):
         finally:
             self.s = old
         return s, F_mean
+
+    def _jump_interval(self, h):
+        """The interval [s] a velocity jump at the start of the step ``h`` is divided by.
+
+        For a host (see :attr:`sampled`) the previous step's (this step's own on
+        the first step); for samples, this step's.
+        """
+        return h if self.sampled else (self.s["h_prev"] or h)
 
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.

@@ -387,8 +387,7 @@ class _RectifierBase(AbsorberBase):
         # a clutch that takes up within a step holds the rotating side to an input that
         # accelerates at (u - u_prev) / h (the force at the end of the step, thesis
         # ch. 4.3: m_s du/dt + c_g u).
-        h_a = h if self.sampled else (s["h_prev"] or h)
-        s["a_fly"] = (u - abs(s["v_prev"])) / h_a if u > 0.0 else 0.0
+        s["a_fly"] = (u - abs(s["v_prev"])) / self._jump_interval(h) if u > 0.0 else 0.0
         if u >= v0 and u > 0.0:
             # The clutch takes the rotating side up to u at the communication point: its
             # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
@@ -443,7 +442,7 @@ class _RectifierBase(AbsorberBase):
         # (The take-up's mean here, not the input's acceleration as in _step_ideal: the
         # force after the step then stays first-order consistent with the booked work
         # with an inductance, tests/physics/test_energy_port.py.)
-        s["a_fly"] = (u - v_s) / (h if self.sampled else (s["h_prev"] or h)) if u > 0.0 else 0.0
+        s["a_fly"] = (u - v_s) / self._jump_interval(h) if u > 0.0 else 0.0
         if not compliant and u >= v_s and u > 0.0:
             self._take_up(u, v_s, acc)
             v_s = u

@@ -49,7 +49,7 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
         Report the rigid inertia terms for samples of a measured trajectory
         (:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`): the same
         numbers on evenly spaced samples, the physical ones on uneven ones;
-        ``False`` gives exactly what an FMU host reads.
+        ``False`` gives exactly what an FMU host reads. It is set on ``core``.
 
     Returns
     -------

@@ -1,26 +1,27 @@
-"""Error and cost of the zero-order input hold at a data record's sample interval.
+"""Error and cost of the input hold at a data record's sample interval.
 
-``shockfmu identify`` drives the physics cores over measured samples as an
-FMU host drives the FMU (:func:`shockfmu.physics.trajectory.drive`): each
-sample's ``x`` and ``v`` are held over the interval before it.  A state that
-lags its input (a coil's current, a flywheel, a compliant contact) then leads
-by about half a sample interval.  This script measures that error on one core
-and motion, against the same core driven at ``--fine`` steps per sample with
-the exact motion (the continuous limit), for
-
-* ``n`` steps per sample interval, ``n = 1 .. 4``, the inputs taken from the
-  motion at the end of each step (``n = 1`` is the hold identify uses);
-* one step per interval holding the interval's midpoint input (a
-  second-order hold of the state; the force's feed-through terms then lag
-  half a sample, so it is printed for the voltage only).
+``shockfmu identify`` drives the physics cores over measured samples
+(:func:`shockfmu.physics.trajectory.drive`) with the parameter ``sampled = 1``:
+the velocity ramps from one sample to the next, the states advance with the
+ramp's mean held (second order), the outputs are those at the sample. An FMU
+host's zero-order hold (``sampled = 0``) holds each sample's ``x`` and ``v``
+over the interval before it, so a state that lags its input (a coil's
+current, a flywheel, a compliant contact) leads by about half a sample
+interval: first order. This script measures both on one core and motion,
+against the same core sampled at ``--fine`` steps per interval with the exact
+motion (the continuous limit), with ``n = 1, 2, 4`` steps per sample interval
+(the inputs taken from the motion at the end of each step; ``n = 1`` is what
+identify does).
 
 Printed per row: the RMS error of the voltage ``V_gen`` and of the force ``F``
-as a share of their RMS (the error of ``n`` steps should fall as ``1 / n``:
-first order), and the CPU time relative to ``n = 1`` (the core's own substeps
-of ``h_max`` make a step per interval cost more than ``1 / n`` of ``n``).
-Default: the thesis Table 2.1 rack-pinion, rigid and without friction, with a
-40 mH coil on 1 ohm (:data:`RIGID_COIL`), the two-tone motion of
-``bench_identify.py`` (10 mm at 1 Hz and 3 mm at 3.3 Hz), 4 s sampled every
+as a share of their RMS (the hold's error falls as ``1 / n``, the ramp's as
+``1 / n^2`` where no event intervenes), and the CPU time relative to the first
+row. With jittered samples the hold's force also carries a host's inertia
+report, which divides each velocity jump by the interval before (see
+:attr:`shockfmu.physics.absorber.AbsorberBase.sampled`); ``--jitter 0`` shows
+the hold alone. Default: the thesis Table 2.1 rack-pinion, rigid and without
+friction, with a 40 mH coil on 1 ohm (:data:`RIGID_COIL`), the two-tone motion
+of ``bench_identify.py`` (10 mm at 1 Hz and 3 mm at 3.3 Hz), 4 s sampled every
 2 ms with +-30 % jitter (the case of
 ``tests/identify/test_identify_hidden.py::test_uneven_sampling_and_voltage_only``).
 
@@ -57,31 +58,27 @@ def refine(t, n):
     return np.r_[t[0], (t[:-1, None] + np.diff(t)[:, None] * frac).ravel()]
 
 
-def run(variant, params, R_load, t, n, held=None, sampled=False):
-    """``(F, V)`` at the samples ``t``, ``n`` steps per interval; ``held``: the velocity held."""
+def run(variant, params, R_load, t, n, sampled):
+    """``(F, V, cpu)`` at the samples ``t``, ``n`` steps per interval."""
     tf = refine(t, n)
     x, v = motion(tf)
-    if held is not None:
-        v = held
     t0 = time.process_time()
     out = drive(registry.make(variant, **params), tf, x, v, R_load=R_load, sampled=sampled)
     cpu = time.process_time() - t0
     return np.asarray(out["F"])[::n], np.asarray(out["V_gen"])[::n], cpu
 
 
-def table(variant, params, R_load, rate, jitter, seconds, fine, steps=(1, 2, 3, 4),
-          sampled=False):
-    """Rows ``(label, V_gen error, F error, CPU relative to one step)`` of the printed table.
+def table(variant, params, R_load, rate, jitter, seconds, fine, steps=(1, 2, 4)):
+    """Rows ``(label, V_gen error, F error, CPU relative to the first row)`` of the table.
 
-    Errors are RMS shares of the reference's RMS after 0.5 s [-]; the
-    midpoint row's force error is ``None``.
+    Errors are RMS shares of the reference's RMS after 0.5 s [-].
     """
     dt = 1.0 / rate
     rng = np.random.default_rng(11)
     t = np.arange(0.0, seconds, dt)
     t = np.sort(t + rng.uniform(-jitter, jitter, len(t)) * dt)
     t[0] = 0.0
-    F_ref, V_ref, _ = run(variant, params, R_load, t, fine, sampled=True)
+    F_ref, V_ref, _ = run(variant, params, R_load, t, fine, True)
     settle = t > 0.5  # past the start-up transient
     rms_F = float(np.sqrt(np.mean(F_ref[settle] ** 2)))
     rms_V = float(np.sqrt(np.mean(V_ref[settle] ** 2)))
@@ -91,14 +88,12 @@ def table(variant, params, R_load, rate, jitter, seconds, fine, steps=(1, 2, 3, 
 
     rows = []
     base = None
-    for n in steps:
-        F, V, cpu = run(variant, params, R_load, t, n, sampled=sampled)
-        base = base or cpu
-        rows.append((f"{n} step(s) per interval", err(V, V_ref, rms_V), err(F, F_ref, rms_F),
-                     cpu / base))
-    _, v_mid = motion(np.r_[t[0], 0.5 * (t[1:] + t[:-1])])
-    _, V, cpu = run(variant, params, R_load, t, 1, held=v_mid, sampled=sampled)
-    rows.append(("1 step, midpoint velocity held", err(V, V_ref, rms_V), None, cpu / base))
+    for label, sampled in (("ramp (sampled = 1)", True), ("hold (sampled = 0)", False)):
+        for n in steps:
+            F, V, cpu = run(variant, params, R_load, t, n, sampled)
+            base = base or cpu
+            rows.append((f"{label}, {n} step(s)", err(V, V_ref, rms_V), err(F, F_ref, rms_F),
+                         cpu / base))
     return rows
 
 
@@ -113,22 +108,16 @@ def main(argv=None):
                     help="sample time jitter, share of the interval (uniform +-)")
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--fine", type=int, default=64, help="steps per interval of the reference")
-    ap.add_argument("--host", action="store_true",
-                    help="inertia reported for a host's hold (drive(sampled=False)), as an FMU "
-                         "host reads it, instead of for samples (identify's drive)")
     a = ap.parse_args(argv)
     params = dict(RIGID_COIL) if a.variant == "rack_pinion" else {}
     params.update((k, float(v)) for k, v in (kv.split("=", 1) for kv in a.param))
-    rows = table(a.variant, params, a.R_load, a.rate, a.jitter, a.seconds, a.fine,
-                 sampled=not a.host)
+    rows = table(a.variant, params, a.R_load, a.rate, a.jitter, a.seconds, a.fine)
     print(f"{a.variant} {params}, R_load = {a.R_load:g} ohm, {a.seconds:g} s at {a.rate:g} Hz "
-          f"(jitter +-{100 * a.jitter:g} %), inertia reported for "
-          f"{'a host' if a.host else 'samples'}; reference: {a.fine} steps per interval, "
-          "exact motion; errors as a share of the reference's RMS after 0.5 s")
+          f"(jitter +-{100 * a.jitter:g} %); reference: the ramp at {a.fine} steps per "
+          "interval, exact motion; errors as a share of the reference's RMS after 0.5 s")
     print(f"{'hold':34s} {'V_gen error':>12s} {'F error':>10s} {'CPU':>6s}")
     for label, eV, eF, cpu in rows:
-        f = f"{100 * eF:9.3f}%" if eF is not None else f"{'-':>10s}"
-        print(f"{label:34s} {100 * eV:11.3f}% {f} {cpu:5.2f}x")
+        print(f"{label:34s} {100 * eV:11.3f}% {100 * eF:9.3f}% {cpu:5.2f}x")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 For every variant: identify a record with a hidden effect, load the variant's
 built FMU in fmpy, apply every parameter and input start value of the
-``.ssv`` identify wrote, drive it with the measured displacement (and the
+``.ssv`` identify wrote (``sampled = 1`` among them), set the first sample as
+the inputs at the start time, drive it with the measured displacement (and the
 velocity identify derived from it), and compare the force with identify's
 extended prediction. The issue asks for 1 % of the force range; the FMU
 runs the same core code, so the agreement is at rounding level and 1e-6 of
@@ -66,7 +67,8 @@ def run_fmu(fmu, rec, ssv_path):
     for k, val in inputs.items():
         series[k] = [val] * n
     h = float(rec.t[1] - rec.t[0])
-    out = hosts.run_fmpy(fmu, series, ["F"], h, parameters=vals)
+    initial = dict(inputs, x=float(rec.x[0]), v=float(rec.v[0]))  # sample 0 at t_0
+    out = hosts.run_fmpy(fmu, series, ["F"], h, parameters=vals, initial=initial)
     return np.asarray(out["F"])
 
 

@@ -8,8 +8,9 @@ For each variant and each effect of its vocabulary switched on in turn:
   voltage as the variant's core with the FMU parameters
   :meth:`~shockfmu.identify.models.Model.fmu` maps the fit to;
 * that core, as identify drives it (:func:`shockfmu.identify.models.run`),
-  equals the core stepped here by hand through the unit protocol (inputs of
-  sample ``k + 1`` held over ``[t_k, t_{k+1})``, outputs read after the step).
+  equals the core stepped here by hand through the unit protocol, with the
+  parameter ``sampled = 1`` that identify's ``.ssv`` sets (inputs of sample
+  ``k + 1`` set before the step over ``[t_k, t_{k+1})``, outputs read after it).
 
 Both to 1e-6 of the force (voltage) range. A third check shows that the effect
 really acts in the core: it changes the force by more than 1 % of the range.
@@ -24,8 +25,8 @@ import pytest
 
 from shockfmu.identify.data import Record
 from shockfmu.identify.fit import SETTLE, fit, solve_fixed, train_masks
-from shockfmu.identify.models import (APPLICABLE, Context, Model, input_gains, reflected_mass,
-                                      run, set_mass)
+from shockfmu.identify.models import (APPLICABLE, SAMPLED, Context, Model, input_gains,
+                                      reflected_mass, run, set_mass)
 from shockfmu.physics import registry
 from shockfmu.physics.transmission import (equivalent_damping, flywheel_mass_ch4,
                                            rack_pinion_ratio)
@@ -57,7 +58,7 @@ def record():
 
 
 def by_hand(variant, params, inputs, rec):
-    core = registry.make(variant, **params)
+    core = registry.make(variant, **dict(params, **SAMPLED))  # as the written .ssv sets it
     names = [o.name for o in core.OUTPUTS]
     iF, iV = names.index("F"), names.index("V_gen")
     values = dict(inputs)

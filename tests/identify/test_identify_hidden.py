@@ -46,27 +46,15 @@ def test_clean_data_gives_none(tmp_path, variant):
     assert rep.gain["force_nrmse_reduction"] == pytest.approx(0.0)
 
 
-# Cause, measured: at 2 ms a core driven as a host drives the FMU (the sample's velocity held
-# over the interval before it) leads the same core driven finely by about half a sample: the
-# 40 mH core's voltage on uniform 2 ms samples differs from its run at 0.1 ms steps (velocity
-# interpolated) by 1.6 % of its RMS, 0.09 % with the interval's midpoint velocity held; three
-# times the 0.5 % voltage noise. The coil's one lag parameter does not take that up, the
-# contact's two shape parameters do: held-out voltage NRMSE 0.0062 (coil) against 0.0050
-# (compliance). Neither the jitter nor the screening's h_max is the cause: uniform 2 ms samples
-# give 0.0058 against 0.0048, and h_max at a tenth of a sample gives the coil's 0.0062 again.
-# Holding the midpoint velocity in identify brings the coil to 0.0053, compliance to 0.0051
-# (still first, by 0.009 in score), so a fix needs more than the hold.
-# Measured since (the 40 mH core with the inductance fit's parameters, true motion, k_e scaled
-# by least squares, L free): the hold's error is first order in the substep, not in h_max:
-# 0.42 %, 0.22 %, 0.15 % and 0.11 % of the voltage RMS with 1, 2, 3 and 4 substeps per sample
-# (x and v interpolated linearly); L = 40 mH held at the midpoint velocity leaves 0.026 %. So
-# substeps would need N >= 4 (N times the cost) to come under a fifth of the noise, where a
-# second-order hold costs nothing extra: the cores integrating the input as a ramp over each
-# step (a first-order hold) is the fix, not more substeps of the zero-order hold.
-@pytest.mark.xfail(strict=True, reason=(
-    "open: since the screening is the physics core, voltage-only jittered 500 Hz data of a "
-    "40 mH coil is named compliance (the contact core's lagging driven speed) instead of "
-    "inductance"))
+# Was a strict expected failure (named compliance). Cause, measured: a core driven as a host
+# drives the FMU (the sample's velocity held over the interval before it) leads the same core
+# driven finely by about half a sample, an error first order in the interval: 0.42 % of the
+# 40 mH coil's voltage RMS at 2 ms, against 0.5 % voltage noise, which the contact core's two
+# shape parameters took up better than the coil's one lag parameter (held-out voltage NRMSE
+# 0.0050 against 0.0062). Identify now drives the cores with ``sampled = 1`` (the velocity
+# ramps between samples, the states advance with the ramp's mean: second order,
+# tests/physics/test_sampled_ramp.py): inductance 0.00499 (L 39.9 mH) against compliance
+# 0.00508.
 def test_uneven_sampling_and_voltage_only(tmp_path):
     # jittered sample times (+-30 % of the step) and only the voltage recorded:
     # an inductance of 40 mH is still found from the lag of the voltage

@@ -10,10 +10,9 @@ another length leaves undelivered (``physics/absorber.py``), as a co-simulation 
 needs; over jittered samples every step differs from the one before, so every
 sample's inertia force was off by the ratio of two intervals (the rigid core's force
 from the true motion, 500 Hz, +-30 % jitter: 45.6 % of its RMS off, 2.2 % with the
-inertia reported for samples; ``benchmarks/bench_input_hold.py`` with and without
-``--host``). Identify now drives the cores with ``sampled=True``
+inertia reported for samples). Identify now drives the cores with ``sampled = 1``
 (``AbsorberBase.sampled``): the jump over the interval before the sample, divided by
-that interval, no catch-up; on evenly spaced samples the same numbers as before.
+that interval, no catch-up (and the velocity ramping between samples).
 
 The displacement's derivatives had a second, smaller fault on uneven samples: the
 uniform grid they are computed on could overshoot the last sample, where the linear

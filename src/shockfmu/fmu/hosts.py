@@ -339,7 +339,8 @@ def communication_points(n_steps, step, start=0.0):
 class _Problem:
     """The validated run request shared by the three runners."""
 
-    def __init__(self, fmu_path, inputs, outputs, step, start, parameters, n_steps):
+    def __init__(self, fmu_path, inputs, outputs, step, start, parameters, n_steps,
+                 initial=None):
         from fmpy import read_model_description
 
         self.fmu_path = Path(fmu_path)
@@ -393,6 +394,9 @@ class _Problem:
         self.out_vrs = [lookup(n, "output", ()) for n in outputs]
         self.par_names = list(parameters)
         self.par_vrs = [lookup(n, "parameter", ("parameter",)) for n in self.par_names]
+        initial = dict(initial or {})
+        self.init_vrs = [lookup(n, "initial input", ("input",)) for n in initial]
+        self.init_values = [float(v) for v in initial.values()]
         if problems:
             raise ParameterError(
                 f"cannot run {self.fmu_path.name}:\n  " + "\n  ".join(problems)
@@ -448,7 +452,8 @@ def _fresh_slave_imports(unzipdir=None):
         sys.path[:] = [p for p in sys.path if p not in added]
 
 
-def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_steps=None):
+def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_steps=None,
+             initial=None):
     """Step an FMU in fmpy with zero-order-hold inputs.
 
     Parameters
@@ -470,6 +475,10 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
         each parameter]; set before initialisation.
     n_steps : int, optional
         Number of steps; needed only when `inputs` is empty.
+    initial : mapping of str to float, optional
+        Input values at the start time ``t_0``, set in initialisation mode
+        (the first sample of a replayed record) [unit of the input]; by default
+        the inputs keep their start values until the first step's are set.
 
     Returns
     -------
@@ -494,7 +503,7 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
     from fmpy.fmi1 import FMICallException
     from fmpy.fmi2 import FMU2Slave
 
-    prob = _Problem(fmu_path, inputs, outputs, step, start, parameters, n_steps)
+    prob = _Problem(fmu_path, inputs, outputs, step, start, parameters, n_steps, initial)
     log = []
 
     def record(status, category, message):
@@ -526,6 +535,9 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
                         fmu.setReal(prob.par_vrs, prob.par_values)
                     call = "fmi2EnterInitializationMode"
                     fmu.enterInitializationMode()
+                    if prob.init_vrs:
+                        call = "fmi2SetReal(initial inputs)"
+                        fmu.setReal(prob.init_vrs, prob.init_values)
                     call = "fmi2ExitInitializationMode"
                     fmu.exitInitializationMode()
                     for k, u in enumerate(prob.rows):

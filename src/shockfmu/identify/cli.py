@@ -122,9 +122,10 @@ def main(argv=None):
 def check_fmu(rep, ssv_path):
     """Run the variant's FMU in fmpy with the ``.ssv`` over each record.
 
-    The FMU's inputs at step ``k`` are sample ``k + 1`` of the displacement
-    and of the velocity identify derived from it (the convention of
-    :mod:`shockfmu.physics.trajectory`); outputs are read after each step.
+    The FMU's inputs at the start time are sample 0, at step ``k`` sample
+    ``k + 1`` of the displacement and of the velocity identify derived from it
+    (the convention of :mod:`shockfmu.physics.trajectory`); outputs are read
+    after each step.
 
     Parameters
     ----------
@@ -162,7 +163,9 @@ def check_fmu(rep, ssv_path):
         series = {"x": rec.x[1:].tolist(), "v": rec.v[1:].tolist()}
         for k, val in inputs.items():
             series[k] = [val] * (len(rec) - 1)
-        F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], float(h[0]), parameters=vals)["F"])
+        initial = dict(inputs, x=float(rec.x[0]), v=float(rec.v[0]))  # sample 0 at t_0
+        F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], float(h[0]), parameters=vals,
+                                      initial=initial)["F"])
         dev = max(dev, float(np.max(np.abs(F - pred["F"][1:]))) / float(np.ptp(rec.force)))
         F = F[SETTLE - 1:]  # from rest: the first step takes the jump to the measured speed
         y = rec.force[SETTLE:]

@@ -345,6 +345,12 @@ def input_damping(variant, p, R_load):
     return input_gains(variant, p, R_load)[0]
 
 
+#: FMU parameters of every core identify drives: the data are samples of a measured
+#: motion (:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`), so the ``.ssv`` sets
+#: them too and the FMU reproduces identify's prediction.
+SAMPLED = {"sampled": 1.0}
+
+
 def run(variant, params, inputs, rec):
     """Force [N] and voltage [V] of a core along one record (:func:`~shockfmu.physics.trajectory.drive`).
 
@@ -368,9 +374,9 @@ def run(variant, params, inputs, rec):
     hit = _RUNS.get(key)
     if hit is not None and hit[0] is rec:
         return hit[1]
-    core = registry.make(variant, **params)
+    core = registry.make(variant, **dict(params, **SAMPLED))
     out = drive(core, rec.t, rec.x, rec.v, R_load=inputs["R_load"],
-                R_jounce=inputs["R_jounce"], R_rebound=inputs["R_rebound"], sampled=True)
+                R_jounce=inputs["R_jounce"], R_rebound=inputs["R_rebound"])
     res = {"F": np.asarray(out["F"]), "V": np.asarray(out["V_gen"])}
     _RUNS[key] = (rec, res)
     _ORDER.append(key)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shockfmu.identify.fit import measured, train_masks
+from shockfmu.identify.models import SAMPLED
 from shockfmu.identify.rank import concentration, describe_concentration
 from shockfmu.identify.ssv import write_ssv
 
@@ -83,6 +84,9 @@ class Report:
     def fmu_parameters(self, which="extended"):
         """Parameters and inputs of a calibrated model that differ from the FMU defaults.
 
+        They include :data:`~shockfmu.identify.models.SAMPLED`: identify drove
+        the core with the data as samples.
+
         Parameters
         ----------
         which : str
@@ -96,7 +100,7 @@ class Report:
         from shockfmu.identify.calibrate import changed
 
         c = self.calib[which]
-        return changed(self.variant, c["params"], c["inputs"])
+        return changed(self.variant, dict(c["params"], **SAMPLED), c["inputs"])
 
     def to_dict(self):
         """The content of ``report.json``.

@@ -11,7 +11,8 @@ An absorber's force is the sum of
   and voltage outputs.
 
 Inputs are held constant over a communication step (zero-order hold, the FMI
-co-simulation default), so every force of a step acts at the held velocity
+co-simulation default; for samples of a measured motion the ramp's mean, see
+:attr:`AbsorberBase.sampled`), so every force of a step acts at the held velocity
 ``v``: the step's mechanical work is ``v J`` with ``J`` its impulse. A rigidly
 driven inertia ``m`` sees its velocity jump at each communication point; the
 jump's impulse ``m (v_k - v_{k-1})`` acts at ``v_k``, and the part
@@ -109,6 +110,9 @@ def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.
             min=0.0, max=1.0),
         Var("x_max", "m", "Half stroke: |x| beyond it is outside the absorber's travel", x_max,
             min=0.0, strict_min=True),
+        Var("sampled", "1", "1: inputs are samples of a measured trajectory (each step's input "
+            "is the value at its end, the velocity ramps to it from the last); 0: held by a "
+            "host (default)", 0.0, min=0.0, max=1.0),
     )
 
 
@@ -136,6 +140,11 @@ class AbsorberBase(PortedUnit):
         message or ``None``.
     ``_trans_stored()``
         stored energy [J] of the transmission (kinetic, magnetic, elastic).
+    ``_trans_sampled(h, v, v0)`` (optional)
+        with :attr:`sampled`, after ``_trans_step``: set the states the
+        outputs read at the sample from the input ``v`` at its end and ``v0``
+        at the last sample (on ``self.s``, as ``_trans_step`` does); see
+        :attr:`_trans_ramps` for the velocity ``_trans_step`` was given.
     ``_trans_rigid_mass()`` (optional)
         mass [kg] of the transmission that moves rigidly with the input and
         whose force ``_trans_force`` reports through :meth:`_accel` (default 0).
@@ -148,22 +157,36 @@ class AbsorberBase(PortedUnit):
     OUTPUTS = ABSORBER_OUTPUTS
 
     sampled = False
-    """Report the rigid inertia terms for samples, not for a host's hold (``False``: a host).
+    """Inputs are samples of a measured trajectory, not a host's held values (``False``: a host).
 
-    A host holds the force it reads over its next step, so after a step the
-    inertia force of the step's velocity jump is reported for a hold as long as
-    the previous step, with what a hold of another length left undelivered
-    added to the next reports (see the module docstring). Outputs compared with
-    samples of a measured trajectory want the physical backward difference
-    instead: the jump over the step just taken, ``dv / h``, and no catch-up.
-    With equal steps the two are the same numbers; over unevenly spaced samples
-    (a logger's jittered time stamps) the host's report is off by the ratio of
-    two intervals in every sample. :func:`~shockfmu.physics.trajectory.drive`
-    sets it for identification (``sampled=True``)."""
+    Set from the parameter ``sampled`` (1), or by
+    :func:`~shockfmu.physics.trajectory.drive`, which identification uses.
+
+    A host holds its inputs over a step and the force it reads over the next,
+    so after a step the inertia force of the step's velocity jump is reported
+    for a hold as long as the previous step, with what a hold of another length
+    left undelivered added to the next reports (see the module docstring).
+
+    Samples of a measured motion are values at instants, and the motion between
+    two samples is smooth. With ``sampled`` each step's input is the sample at
+    its end, and the velocity ramps to it from the last sample (a first-order
+    hold): every state is advanced with the ramp's mean ``(v_{k-1} + v_k) / 2``
+    held (exact for the travel, second order for a coil's current or a
+    contact's compression, where holding ``v_k`` leads by half a sample), and
+    the energy ledger is the one of that held velocity. The outputs after the
+    step are those at the sample, with its own velocity: feed-through terms at
+    ``v_k``, a rigid inertia's force from the ramp's slope ``(v_k - v_{k-1}) /
+    h``, no catch-up (over unevenly spaced samples, a logger's jittered time
+    stamps, a host's report would be off by the ratio of two intervals in
+    every sample)."""
 
     def __init__(self, **params):
         self.p = check_parameters(self.PARAMETERS, params)
         p = self.p
+        if p["sampled"] not in (0.0, 1.0):
+            raise ParameterError(f"sampled = {p['sampled']!r}: must be 0 (inputs held by a "
+                                 "host) or 1 (samples of a measured trajectory)")
+        self.sampled = p["sampled"] == 1.0
         if p["F_hyst"] > 0.0 and p["x_hyst"] <= 0.0:
             raise ParameterError(f"x_hyst = {p['x_hyst']:g} m: must be > 0 with hysteresis")
         self._init_transmission()
@@ -183,7 +206,8 @@ class AbsorberBase(PortedUnit):
         """Return to the initial state (absorber at rest)."""
         self.s = {
             "t": 0.0,
-            "v_prev": 0.0,  # input velocity of the previous step [m/s]
+            "v_prev": 0.0,  # velocity held over the previous step [m/s]
+            "v_in": 0.0,  # input velocity of the previous step [m/s] (v_prev for a host)
             "h_prev": 0.0,  # length of the previous step [s]
             "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
             # The inertia force last reported (what the host holds), (a, h_a, debt, tau):
@@ -289,13 +313,14 @@ class AbsorberBase(PortedUnit):
         Evaluated after a step with its own input it is that step's velocity
         jump over the previous interval (``a_last``), so a host reading ``F``
         right after ``fmi2DoStep`` sees the inertia force the step applied;
-        with a new input, the backward difference ``(v - v_prev) / h_prev``.
+        with a new input, the backward difference ``(v - v_in) / h_prev`` from
+        the last step's input.
         """
         s = self.s
-        if v == s["v_prev"]:
+        if v == s["v_in"]:
             return s["a_last"]
         h = s["h_prev"]
-        return (v - s["v_prev"]) / h if h > 0.0 else 0.0
+        return (v - s["v_in"]) / h if h > 0.0 else 0.0
 
     def _housing_force(self, v, a, f_fric=None):
         """Instantaneous housing force [N] at velocity ``v`` and acceleration ``a``.
@@ -342,7 +367,7 @@ class AbsorberBase(PortedUnit):
         F = None
         if h > 0.0:
             _, _, debt, tau = s["held"]
-            held = ((v - s["v_prev"]) / h, h, debt, tau)
+            held = ((v - s["v_in"]) / h, h, debt, tau)
             res = self._advance(s["t"], h, v, R, f_fric, held=held)
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
@@ -350,6 +375,8 @@ class AbsorberBase(PortedUnit):
                 if debt:  # (tau > 0 whenever a debt was booked)
                     F += self._m_rigid * debt / tau
                 s["held"] = held
+        elif self.sampled:
+            s["v_in"] = v  # before the first step: the ramp starts from the start's sample
         self._write_outputs(v, R, f_fric, F)
 
     def _write_outputs(self, v, R, f_fric, F_mean=None, record=False):
@@ -420,11 +447,19 @@ class AbsorberBase(PortedUnit):
             s["hist"] = list(old["hist"])
         self.s = s
         try:
+            v_in = v_tr = v  # the input; held over the step unless sampled (see ``sampled``)
+            if self.sampled:
+                v = 0.5 * (s["v_in"] + v_in)  # the mean of the ramp from the last sample
+                f_fric = stribeck(v, *self._friction)
+                if self._trans_ramps:
+                    v_tr = v
             dv = v - s["v_prev"]
             J_jump = m_rack * dv
-            J_tr, E_load, E_loss_tr, msg = self._trans_step(h, v, R)
+            J_tr, E_load, E_loss_tr, msg = self._trans_step(h, v_tr, R)
             if msg:
                 return f"{msg} at t = {t:.6g} s"
+            if self.sampled:
+                self._trans_sampled(h, v_in, s["v_in"])
             # Housing terms with v constant over the step.
             J_fric = f_fric * h
             J_hyst = 0.0
@@ -436,6 +471,8 @@ class AbsorberBase(PortedUnit):
             F_mean = J / h
             s["travel"] += v * h
             s["E_mech"] += F_mean * v * h
+            if v_tr != v:  # (sampled) the transmission's forces acted at the sample's v
+                s["E_mech"] += J_tr * (v_tr - v)
             s["E_harv"] += E_load
             s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
             # Momentum of the rigid inertia terms. The report the host held over this
@@ -445,7 +482,7 @@ class AbsorberBase(PortedUnit):
             # until it is paid, so a changing step delivers every jump's impulse m dv.
             # Equal steps: debt 0.
             h_div = self._jump_interval(h)
-            a = dv / h_div
+            a = (v_in - s["v_in"]) / h if self.sampled else dv / h_div  # (the ramp's slope)
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
             if self.sampled or (h == h_h and not d_h):
                 # The usual case, the step the report assumed and nothing owed: debt 0.
@@ -459,6 +496,7 @@ class AbsorberBase(PortedUnit):
                 s["a_last"] = a + debt / tau
                 s["held"] = (a, h_div, debt, tau)
             s["v_prev"] = v
+            s["v_in"] = v_in
             s["h_prev"] = h
             s["t"] = t + h
         except (ArithmeticError, ValueError) as exc:
@@ -538,6 +576,13 @@ class AbsorberBase(PortedUnit):
     # --- subclass hooks (documented in the class docstring) --------------------
     def _trans_rigid_mass(self):
         return 0.0
+
+    _trans_ramps = True
+    """With :attr:`sampled`, whether ``_trans_step`` takes the ramp's mean (``True``) or the
+    sample's own velocity (a state the transmission locks to the input follows the sample)."""
+
+    def _trans_sampled(self, h, v, v0):
+        pass
 
     def _init_transmission(self):
         pass

@@ -263,6 +263,9 @@ class _RectifierBase(AbsorberBase):
                 f"d_clutch = {p['d_clutch']:g} m: a clutch dead travel needs an engagement "
                 f"stiffness K_c > 0 (K_c = {p['K_c']:g} N/m)")
         self.n, self.m_s, self.eta = self.drivetrain(p)
+        # A rigid clutch locks the rotating side to the input: locked, it follows the
+        # sample itself, not the ramp's mean (a compliant clutch integrates the input).
+        self._trans_ramps = p["K_c"] > 0.0
         if self.m_s <= 0.0:
             raise ParameterError("the rotating parts have no inertia: m_s must be > 0")
         self.fast = p["L"] <= 0.0 and p["K_c"] <= 0.0
@@ -341,7 +344,7 @@ class _RectifierBase(AbsorberBase):
             # inertia force of the rotating side: after a step with this input, the
             # input's acceleration (the rotating side moves with it); with a new input,
             # the backward difference. The clutch only pushes.
-            if v == s["v_prev"]:
+            if v == s["v_in"]:
                 a = s["a_fly"]
             else:
                 h = s["h_prev"]
@@ -351,6 +354,12 @@ class _RectifierBase(AbsorberBase):
             return sv * max(F, 0.0), i, self.n * u, V
         i, V = self._electrical(v_s, R, R_tot)
         return 0.0, i, self.n * v_s, V
+
+    def _trans_sampled(self, h, v, v0):
+        # The rotating side locked to the input moves with the ramp: its acceleration at
+        # the sample is the ramp's slope of |v| (see AbsorberBase.sampled).
+        u = abs(v)
+        self.s["a_fly"] = (u - abs(v0)) / h if u > 0.0 else 0.0
 
     def _gen_split(self, R, int_i2, P_shaft_i):
         """Load energy and losses of the generator (``P_shaft_i``: integral of ``n i v_s``)."""

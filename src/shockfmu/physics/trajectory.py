@@ -2,35 +2,39 @@
 
 This is how ``identify`` evaluates the physics cores on data, and how a host
 (fmpy, the master) drives the FMU built from the same core: the inputs are
-held over each sample interval (zero-order hold), every output is read at
-the end of the step that led to it.
+held over each sample interval (zero-order hold) or ramp between samples
+(``sampled``), every output is read at the end of the step that led to it.
 
 Sample convention
 -----------------
 For samples ``(t_k, x_k, v_k)``, ``k = 0 .. n-1``:
 
 * at ``t_0`` the inputs are set to sample 0 and the outputs evaluated
-  (feed-through, the absorber at rest);
+  (feed-through, the absorber at rest; with ``sampled`` the first ramp starts
+  from this sample, so a host replaying a record sets it in initialisation);
 * for ``k = 0 .. n-2`` the inputs are set to sample ``k + 1`` and the core
   steps from ``t_k`` over ``h_k = t_{k+1} - t_k``; the outputs then belong to
   sample ``k + 1``.
 
 So the velocity held over ``[t_k, t_{k+1})`` is the one measured at the end
 of the interval, and a feed-through term (damping, friction) is reported
-with the velocity of its own sample. With ``sampled=True`` the inertia terms
-are the velocity change over the interval before the sample divided by that
-interval (a host's report divides by the interval before that one, see
-:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`). An FMU in fmpy gives the same numbers
-when its inputs at step ``k`` are sample ``k + 1`` and its outputs are read
+with the velocity of its own sample. With ``sampled`` (the argument, or the
+core's parameter) the velocity instead ramps from sample ``k`` to sample
+``k + 1`` over the interval: the states are advanced with the ramp's mean
+held, the outputs are those at sample ``k + 1`` with its own velocity, and the
+inertia terms are the ramp's slope (a host's report divides by the interval
+before that one; see :attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`).
+An FMU in fmpy gives the same numbers when its parameter ``sampled`` is the
+same, its inputs at step ``k`` are sample ``k + 1`` and its outputs are read
 after ``fmi2DoStep`` (the test ``tests/identify/test_identify_closed_loop.py``
-does exactly this).
+does exactly this with the ``.ssv`` identify writes, which sets ``sampled = 1``).
 """
 
 from shockfmu.errors import ParameterError
 
 
 def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F", "V_gen"),
-          sampled=False):
+          sampled=None):
     """Outputs of ``core`` along a trajectory.
 
     Parameters
@@ -46,10 +50,12 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
     outputs : tuple of str
         Output names to return.
     sampled : bool, optional
-        Report the rigid inertia terms for samples of a measured trajectory
-        (:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`): the same
-        numbers on evenly spaced samples, the physical ones on uneven ones;
-        ``False`` gives exactly what an FMU host reads. It is set on ``core``.
+        Drive the core as samples of a measured trajectory
+        (:attr:`~shockfmu.physics.absorber.AbsorberBase.sampled`: the velocity
+        ramps between samples, inertia from the interval before the sample);
+        ``False`` gives exactly what an FMU host holding its inputs reads, and
+        ``None`` (default) keeps the core's parameter ``sampled``. It is set
+        on ``core``.
 
     Returns
     -------
@@ -75,7 +81,8 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
         idx = [names.index(o) for o in outputs]
     except ValueError:
         raise ParameterError(f"outputs = {outputs!r}: the core has {names}") from None
-    core.sampled = bool(sampled)
+    if sampled is not None:
+        core.sampled = bool(sampled)
     inp = core.inputs
     port = core.IN  # the absorber's input table (ports.ABSORBER_IN), generated from INPUTS
     ix, iv = int(port.x), int(port.v)  # plain ints in the loop below

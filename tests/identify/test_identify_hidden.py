@@ -48,8 +48,9 @@ def test_clean_data_gives_none(tmp_path, variant):
 
 # Was a strict expected failure (named compliance). Cause, measured: a core driven as a host
 # drives the FMU (the sample's velocity held over the interval before it) leads the same core
-# driven finely by about half a sample, an error first order in the interval: 0.42 % of the
-# 40 mH coil's voltage RMS at 2 ms, against 0.5 % voltage noise, which the contact core's two
+# driven finely by about half a sample, an error first order in the interval: 1.5 % of the
+# 40 mH coil's voltage RMS at 2 ms (0.42 % with k_e and L refitted; 0.028 % with the ramp
+# below, benchmarks/bench_input_hold.py), against 0.5 % voltage noise, which the contact core's two
 # shape parameters took up better than the coil's one lag parameter (held-out voltage NRMSE
 # 0.0050 against 0.0062). Identify now drives the cores with ``sampled = 1`` (the velocity
 # ramps between samples, the states advance with the ramp's mean: second order,

@@ -3,10 +3,10 @@
 Measured verdict, file by file (viscous baseline ``F = c v``, calibrated as the
 viscous FMU's ``c_rebound = c_jounce``): the force offset is ranked first
 (load-cell offset and gas preload, 124-139 N) and the extended model adds Dahl
-hysteresis (the MR yield force, 47-186 N), on three files also a little Coulomb
-friction and a 3-5 ms sensor delay; the held-out force NRMSE of the FMU's core
-falls from 0.56-0.91 to 0.054-0.096, a reduction of 0.83-0.92 (the least,
-0.834, on ensaio1_2_2). The margin pinned here is 0.8. The files are read from
+hysteresis (the MR yield force, 47-191 N), on three files also a little Coulomb
+friction, on two of them a 3-5 ms sensor delay; the held-out force NRMSE of the
+FMU's core falls from 0.56-0.91 to 0.055-0.098, a reduction of 0.83-0.92 (the
+least, 0.831, on ensaio1_2_2). The margin pinned here is 0.8. The files are read from
 ``../shared/data`` beside the repository.
 """
 

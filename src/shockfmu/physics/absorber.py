@@ -140,11 +140,9 @@ class AbsorberBase(PortedUnit):
         message or ``None``.
     ``_trans_stored()``
         stored energy [J] of the transmission (kinetic, magnetic, elastic).
-    ``_trans_sampled(h, v, v0)`` (optional)
-        with :attr:`sampled`, after ``_trans_step``: set the states the
-        outputs read at the sample from the input ``v`` at its end and ``v0``
-        at the last sample (on ``self.s``, as ``_trans_step`` does); see
-        :attr:`_trans_ramps` for the velocity ``_trans_step`` was given.
+    ``_trans_ramps`` (optional, default ``True``)
+        with :attr:`sampled`, whether ``_trans_step`` is given the ramp's mean
+        or the sample's own velocity.
     ``_trans_rigid_mass()`` (optional)
         mass [kg] of the transmission that moves rigidly with the input and
         whose force ``_trans_force`` reports through :meth:`_accel` (default 0).
@@ -458,8 +456,6 @@ class AbsorberBase(PortedUnit):
             J_tr, E_load, E_loss_tr, msg = self._trans_step(h, v_tr, R)
             if msg:
                 return f"{msg} at t = {t:.6g} s"
-            if self.sampled:
-                self._trans_sampled(h, v_in, s["v_in"])
             # Housing terms with v constant over the step.
             J_fric = f_fric * h
             J_hyst = 0.0
@@ -482,7 +478,7 @@ class AbsorberBase(PortedUnit):
             # until it is paid, so a changing step delivers every jump's impulse m dv.
             # Equal steps: debt 0.
             h_div = self._jump_interval(h)
-            a = (v_in - s["v_in"]) / h if self.sampled else dv / h_div  # (the ramp's slope)
+            a = (v_in - s["v_in"] if self.sampled else dv) / h_div  # (sampled: the ramp's slope)
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
             if self.sampled or (h == h_h and not d_h):
                 # The usual case, the step the report assumed and nothing owed: debt 0.
@@ -580,9 +576,6 @@ class AbsorberBase(PortedUnit):
     _trans_ramps = True
     """With :attr:`sampled`, whether ``_trans_step`` takes the ramp's mean (``True``) or the
     sample's own velocity (a state the transmission locks to the input follows the sample)."""
-
-    def _trans_sampled(self, h, v, v0):
-        pass
 
     def _init_transmission(self):
         pass

@@ -290,7 +290,7 @@ class _RectifierBase(AbsorberBase):
     def _trans_state(self):
         # a_fly: acceleration of the rotating side when a rigid clutch holds it to the
         # input at the end of the step, for the force there: with L = 0 the input's own,
-        # as for every rigidly driven part, (|v| - |v_prev|) / h_prev (_step_ideal).
+        # as for every rigidly driven part, (|v| - |v_in|) / h_prev (_step_ideal).
         return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
 
     def c_g(self, R_tot):
@@ -355,12 +355,6 @@ class _RectifierBase(AbsorberBase):
         i, V = self._electrical(v_s, R, R_tot)
         return 0.0, i, self.n * v_s, V
 
-    def _trans_sampled(self, h, v, v0):
-        # The rotating side locked to the input moves with the ramp: its acceleration at
-        # the sample is the ramp's slope of |v| (see AbsorberBase.sampled).
-        u = abs(v)
-        self.s["a_fly"] = (u - abs(v0)) / h if u > 0.0 else 0.0
-
     def _gen_split(self, R, int_i2, P_shaft_i):
         """Load energy and losses of the generator (``P_shaft_i``: integral of ``n i v_s``)."""
         p = self.p
@@ -396,7 +390,8 @@ class _RectifierBase(AbsorberBase):
         # a clutch that takes up within a step holds the rotating side to an input that
         # accelerates at (u - u_prev) / h (the force at the end of the step, thesis
         # ch. 4.3: m_s du/dt + c_g u).
-        s["a_fly"] = (u - abs(s["v_prev"])) / self._jump_interval(h) if u > 0.0 else 0.0
+        # (v_in: the last step's input, the last sample's when sampled.)
+        s["a_fly"] = (u - abs(s["v_in"])) / self._jump_interval(h) if u > 0.0 else 0.0
         if u >= v0 and u > 0.0:
             # The clutch takes the rotating side up to u at the communication point: its
             # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
@@ -451,7 +446,10 @@ class _RectifierBase(AbsorberBase):
         # (The take-up's mean here, not the input's acceleration as in _step_ideal: the
         # force after the step then stays first-order consistent with the booked work
         # with an inductance, tests/physics/test_energy_port.py.)
-        s["a_fly"] = (u - v_s) / self._jump_interval(h) if u > 0.0 else 0.0
+        # For samples the input's own acceleration, the ramp's slope of |v| (see
+        # AbsorberBase.sampled): the rotating side locked to the input moves with it.
+        u0 = abs(s["v_in"]) if self.sampled else v_s
+        s["a_fly"] = (u - u0) / self._jump_interval(h) if u > 0.0 else 0.0
         if not compliant and u >= v_s and u > 0.0:
             self._take_up(u, v_s, acc)
             v_s = u

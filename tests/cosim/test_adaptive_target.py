@@ -18,6 +18,20 @@ steps (one of H and two of H/2), reported in the failure messages too.
 
 Measured (default tol 1e-3): no shipped vehicle system holds it; each is a strict
 expected failure with its numbers, so the test fails as soon as one of them holds.
+
+Since the fixed-step Gauss-Seidel order steps the road after the vehicle
+(``tests/cosim/test_source_order.py``) the fixed runs no longer carry the road one
+step ahead, and their errors fell: travel 4.3e-3 -> 1.2e-3 (viscous), 5.1e-3 -> 2.6e-3
+(rack-pinion), 1.7e-2 -> 1.3e-2 (semi-active), E_mech 4.7e-4 -> 1.3e-3 (rack-pinion;
+its end value passes through zero, 3.2e-3 -> 2.8e-3 as its largest over the run). The
+adaptive runs keep the sources first and did not change. With the sources last in the
+adaptive runs as well, and a reference run the same way, only the semi-active car met
+the target at tol 1e-3 (E_mech 4.1e-3, E_harvested 9.1e-4, travel 1.0e-2 against 4.4e-3,
+1.1e-3, 1.3e-2 with 676 accepted steps); the others missed as below, and a force step
+late in an adaptive step then went unseen (``test_cosim_algorithms.py``'s event test).
+
+The numbers below this paragraph were measured before that change, against the
+fixed runs of the old order.
 The per-step error control at tol 1e-3 leaves an energy error 1.1-14 times the
 fixed run's with 25-52 % of its accepted steps (1.0-20 times before the cores paid
 the inertia impulse that a changed step leaves undelivered,
@@ -102,22 +116,22 @@ def _xfail(why):
 
 CASES = [  # measured errors: adaptive (tol 1e-3) against fixed 0.1 ms
     pytest.param("quarter_car_ball_screw_mmr", 0.25, id="ball_screw_mmr", marks=_xfail(
-        "E_harvested 1.6e-2 against 7.1e-3 (E_mech 2.1e-3 against 7.5e-3, travel 1.4e-2 "
-        "against 2.4e-2), 753 accepted steps against 2500")),
+        "E_harvested 1.6e-2 against 8.7e-3 (E_mech 2.2e-3 against 7.7e-3, travel 1.4e-2 "
+        "against 1.6e-2), 753 accepted steps against 2500")),
     pytest.param("quarter_car_mmr", 0.25, id="mmr", marks=_xfail(
-        "E_harvested 1.5e-2 against 4.4e-3 (E_mech 2.5e-3 against 3.0e-3, travel 1.7e-2 "
-        "against 1.9e-2), 722 accepted steps against 2500")),
+        "E_harvested 1.5e-2 against 5.1e-3, travel 1.7e-2 against 1.6e-2 (E_mech 2.4e-3 "
+        "against 3.9e-3), 722 accepted steps against 2500")),
     pytest.param("quarter_car_rack_pinion", 0.25, id="rack_pinion", marks=_xfail(
-        "E_mech 6.7e-3 against 4.7e-4, E_harvested 2.6e-3 against 1.7e-3, travel 1.4e-2 "
-        "against 5.1e-3")),
+        "E_mech 6.4e-3 against 1.3e-3, E_harvested 3.0e-3 against 7.0e-4, travel 1.4e-2 "
+        "against 2.6e-3")),
     pytest.param("quarter_car_semiactive", 0.25, id="semiactive", marks=_xfail(
-        "E_harvested 2.0e-2 against 1.4e-2, travel 5.1e-2 against 1.7e-2 (E_mech 5.4e-3 "
-        "against 8.1e-3)")),
+        "E_mech 5.6e-3 against 4.4e-3, E_harvested 2.4e-2 against 1.1e-3, travel 5.4e-2 "
+        "against 1.3e-2")),
     pytest.param("quarter_car_viscous", 0.25, id="viscous", marks=_xfail(
-        "E_mech 2.6e-3 against 4.3e-4, travel 1.2e-2 against 4.3e-3")),
+        "E_mech 2.8e-3 against 8.0e-4, travel 1.2e-2 against 1.2e-3")),
     pytest.param("full_car_mmr", 0.1, id="full_car_mmr", marks=_xfail(
-        "E_mech 5.6e-3 against 5.0e-3, E_harvested 9.9e-3 against 9.7e-3 (travel 1.2e-2 "
-        "against 1.6e-2), 519 accepted steps against 1000")),
+        "E_harvested 9.3e-3 against 5.6e-3, travel 1.1e-2 against 8.0e-3 (E_mech 5.6e-3 "
+        "against 5.9e-3), 519 accepted steps against 1000")),
 ]
 
 

@@ -75,14 +75,14 @@ def test_chain_is_ordered_topologically():
     assert g.loops == []
 
 
-def test_sources_go_before_other_free_units():
+def test_sources_go_after_other_free_units():
     ifaces = {
         "car": iface("car", ["z"], ["x"], {}),
         "road": iface("road", [], ["z"], {}),
     }
     system = System("s", [Component("car", "car.fmu"), Component("road", "road.fmu")],
                     [Connection("road", "z", "car", "z")])
-    assert DependencyGraph(system, ifaces).order == ["road", "car"]
+    assert DependencyGraph(system, ifaces).order == ["car", "road"]
 
 
 def test_algebraic_loop_is_detected_with_its_ports(fmus):

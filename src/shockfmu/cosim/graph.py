@@ -20,8 +20,11 @@ connections:
     can hand on a consistent one).  Its topological order is the
     **Gauss-Seidel order**: a unit whose outputs do not depend directly on
     its inputs has no incoming edge and goes first.  Among units that are
-    free to go, sources (units with no connected input) go first, then the
-    order of declaration in the system is kept.
+    free to go, sources (units with no connected input) go last, so that
+    their consumers step from the sources' values at the start of the step
+    (a source feeds no loop, so Gauss-Seidel gains nothing from its new
+    values), or first for the adaptive scheme (``sources_last=False``);
+    otherwise the order of declaration in the system is kept.
 
 Strongly connected components are found with Tarjan's algorithm; components
 of the unit graph that contain an algebraic loop become *loop blocks*, which
@@ -286,6 +289,13 @@ class DependencyGraph:
     interfaces : dict, optional
         Component name -> :class:`UnitInterface`; read from the FMUs when not
         given.
+    sources_last : bool
+        Step sources (units with no connected input) after the units they
+        feed, so that these step from the sources' values at the start of the
+        step (the default); ``False`` steps them first, so that the units
+        they feed hold their values at the end of the step (the adaptive
+        scheme: its step doubling then sees a source's change anywhere in
+        the step).
 
     Attributes
     ----------
@@ -325,8 +335,9 @@ class DependencyGraph:
     (['car', 'damper'], [])
     """
 
-    def __init__(self, system, interfaces=None):
+    def __init__(self, system, interfaces=None, sources_last=True):
         self.system = system
+        self.sources_last = bool(sources_last)
         names = [c.name for c in system.components]
         if interfaces is None:
             interfaces = {c.name: read_interface(c) for c in system.components}
@@ -443,10 +454,16 @@ class DependencyGraph:
                 if ca != cb and cb not in csucc[ca]:
                     csucc[ca].add(cb)
                     indeg[cb] += 1
-        # Sources (no connected input) first: their new values then serve every
-        # later unit of the step; otherwise the order of declaration.
+        # Sources (no connected input) last, unless a unit needs their new values:
+        # their consumers then step from the sources' values at the start of the
+        # step, which is what FMI 2.0 means by an input set before fmi2DoStep(t, h)
+        # and what a unit that extrapolates an input with its rate (the quarter car's
+        # road, z_r + dz_r tau) needs; a source's value at the end of the step ran
+        # such a unit one step ahead (tests/cosim/test_source_order.py). With
+        # sources_last False, first. Otherwise the order of declaration.
         fed = {c.end_element for c in self.system.connections}
-        key = [(0 if not any(n in fed for n in comp) else 1, min(rank[n] for n in comp))
+        late = 1 if self.sources_last else -1
+        key = [(late if not any(n in fed for n in comp) else 0, min(rank[n] for n in comp))
                for comp in comps]
         ready = sorted((i for i in range(len(comps)) if indeg[i] == 0), key=key.__getitem__)
         ordered = []

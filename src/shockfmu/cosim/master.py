@@ -333,7 +333,12 @@ class Master:
                 iface = read_interface(c)
                 interfaces[c.name] = dataclasses.replace(
                     iface, feedthrough={o: frozenset() for o in iface.feedthrough})
-        return DependencyGraph(self.system, interfaces)
+        # The adaptive scheme steps sources first: its step doubling compares steps whose
+        # inputs include a source's end-of-step value, so that a change of a source late
+        # in a step (a force step, a road's kink) is seen in that step; with the values at
+        # the start of the step it would fall between the two halves unseen.
+        return DependencyGraph(self.system, interfaces,
+                               sources_last=self.algorithm != "adaptive")
 
     def _check_capabilities(self, graph, t0, t_end):
         """Refuse units that cannot do what the chosen scheme asks of them."""

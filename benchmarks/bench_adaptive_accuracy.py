@@ -11,8 +11,8 @@ The reference is the 6.25 us run; how far it is converged is printed first
 step, so the reference's own error is about that difference).  A Richardson
 extrapolation ``2 y(h/2) - y(h)`` is not used: in the clutch chatter of the
 motion-rectifier systems the energies do not converge at first order
-(ball screw E_mech at 0.1 ms, 50, 25, 12.5, 6.25 us: 69.961, 70.112, 70.186,
-70.199, 70.205 J; differences 0.151, 0.074, 0.013, 0.006 J).
+(ball screw E_mech over 1 s at 0.1 ms, 50, 25, 12.5, 6.25 us: 69.998, 70.119,
+70.173, 70.208, 70.206 J; differences 0.121, 0.054, 0.035, -0.002 J).
 
 Printed per run: the relative errors of the absorbers' ``E_mech`` and
 ``E_harvested`` at the end (worst absorber), the largest error of ``E_mech``

@@ -10,9 +10,15 @@ second-order error for a smooth road.
 
 Measured on the shipped ``quarter_car_viscous`` system (ISO class C road,
 0.25 s, travel error against a 6.25 us run, largest over the run): 4.8e-3 at
-0.1 ms with the road stepped first, 1.2e-3 with the road stepped last; with
-extrapolated inputs (order 1) 1.8e-3 against 2.9e-5 (the coupling is then
-second order: 1.1e-4, 2.9e-5, 7.4e-6 at 0.2, 0.1, 0.05 ms).
+0.1 ms with the road stepped first, 1.2e-3 with the road stepped last.
+
+Not fixed: with extrapolated inputs (``extrapolation`` 1 or 2) the car gets the
+road's mean over the step, half a step ahead of its start, in either order, so
+the travel error stays first order (1.8e-3 at 0.1 ms, 8.6e-4 at 50 us). A master
+modified to hold the road at its start value while extrapolating the force
+measured 1.1e-4, 2.9e-5 and 7.4e-6 at 0.2, 0.1 and 0.05 ms (second order); the
+bench rigs' absorbers, which hold their velocity input, want the mean instead,
+and FMI 2.0 has no attribute by which a unit says which it wants.
 
 The truth here is the linear quarter car's own exact solution under a sine road
 without an absorber: a matrix exponential of the augmented system (road as two
@@ -72,8 +78,9 @@ def test_road_fed_car_is_second_order(fmus, algorithm):
         errors.append(np.max(np.abs(x - _exact(r.time))) / np.max(np.abs(x)))
     # The car's own flow is exact for a linear road over a step, so the error is that of
     # the road's linear extrapolation, second order: the ratio is 4 for halved steps
-    # (3.5: the largest error moves a little between the two runs). A road one step
-    # ahead gives about 2.
+    # (3.5: the largest error moves a little between the two runs). Measured: 1.6e-4 and
+    # 4.1e-5 under both algorithms; with the road one step ahead (Gauss-Seidel stepping
+    # it first) 3.4e-2 and 1.7e-2, ratio 2.0.
     assert errors[0] / errors[1] > 3.5, errors
     assert errors[0] < 1e-3, errors
 

@@ -63,11 +63,33 @@ def test_jittered_time_stamps_give_the_uniform_result(tmp_path, variant):
     assert e_j <= 1.4 * e_u, (e_j, e_u)
 
 
-def test_fmu_check_refuses_jittered_data_with_a_message(tmp_path, capsys):
-    # The FMU check drives the FMU as a host does (fixed steps, the host's inertia report),
-    # which uneven samples are not: a clear refusal, after the identification is written.
+def test_fmu_check_steps_at_the_jittered_time_stamps(tmp_path, capsys):
+    # The FMU check steps the FMU at the record's own time stamps, with the .ssv's
+    # sampled = 1, as identify drove the core: it reproduces identify's prediction over
+    # jittered samples as over even ones (it refused uneven sampling before). Measured:
+    # 0.0 of the force range from the prediction (bit for bit), force NRMSE 0.0085
+    # against the data (0.0077 for the same motion sampled evenly); 0.02 bounds it at
+    # about twice the held-out baseline's 0.0119.
     path = record(tmp_path, "rack_pinion", 0.3)
-    assert main([path, "--out", str(tmp_path / "out"), "--check-fmu"]) == 2
-    err = capsys.readouterr().err
-    assert "rack_pinion_0.3.csv: uneven sampling" in err, err
-    assert (tmp_path / "out" / "rack_pinion.ssv").is_file()
+    assert main([path, "--out", str(tmp_path / "out"), "--check-fmu"]) == 0
+    out = capsys.readouterr().out
+    line = next(s for s in out.splitlines() if s.startswith("FMU check"))
+    dev = float(line.split("against the data, ")[1].split(" of the force range")[0])
+    nrmse = float(line.split("force NRMSE ")[1].split(" ")[0])
+    assert dev < 1e-9, line
+    assert nrmse < 0.02, line
+
+
+def test_run_fmpy_refuses_bad_communication_points(tmp_path):
+    from shockfmu.errors import ParameterError
+    from shockfmu.fmu import hosts
+    from shockfmu.fmu.build import ensure_built
+
+    fmu = ensure_built(["rack_pinion"])["rack_pinion"]
+    with pytest.raises(ParameterError, match=r"times: must be finite and strictly increasing "
+                                             r"\(t\[1\] = 0.002 s, t\[2\] = 0.002 s\)"):
+        hosts.run_fmpy(fmu, {"v": [0.1, 0.1, 0.1]}, ["F"], times=[0.0, 0.002, 0.002, 0.003])
+    with pytest.raises(ParameterError, match=r"4 communication points for 2 steps"):
+        hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.002, 0.003])
+    F = hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])["F"]
+    assert len(F) == 2 and all(np.isfinite(F))

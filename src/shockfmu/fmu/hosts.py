@@ -340,7 +340,7 @@ class _Problem:
     """The validated run request shared by the three runners."""
 
     def __init__(self, fmu_path, inputs, outputs, step, start, parameters, n_steps,
-                 initial=None):
+                 initial=None, times=None):
         from fmpy import read_model_description
 
         self.fmu_path = Path(fmu_path)
@@ -350,9 +350,26 @@ class _Problem:
         parameters = dict(parameters or {})
         outputs = list(outputs)
         problems = []
-        if not (isinstance(step, numbers.Real) and math.isfinite(step) and step > 0):
+        if times is not None:
+            times = [float(x) for x in times]
+            if n_steps is None and not inputs:
+                n_steps = len(times) - 1
+            bad = [k for k in range(len(times) - 1)
+                   if not (math.isfinite(times[k]) and times[k + 1] > times[k])]
+            if not times:
+                problems.append("times: no communication point")
+            elif bad or not math.isfinite(times[-1]):
+                k = bad[0] if bad else len(times) - 1
+                problems.append("times: must be finite and strictly increasing "
+                                f"(t[{k}] = {times[k]!r} s, t[{k + 1}] = "
+                                f"{times[k + 1] if k + 1 < len(times) else None!r} s)")
+            else:  # the mean step stands in for `step` in the checks below
+                start = times[0]
+                step = (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 1.0
+        if times is None and not (isinstance(step, numbers.Real) and math.isfinite(step)
+                                  and step > 0):
             problems.append(f"step = {step!r} s: must be a finite number > 0")
-        if not (isinstance(start, numbers.Real) and math.isfinite(start)):
+        if times is None and not (isinstance(start, numbers.Real) and math.isfinite(start)):
             problems.append(f"start = {start!r} s: must be a finite number")
 
         lengths = {name: len(values) for name, values in inputs.items()}
@@ -368,10 +385,17 @@ class _Problem:
                 problems.append(f"n_steps = {n_steps} but input lengths are {bad}")
         if n_steps < 0:
             problems.append(f"n_steps = {n_steps}: must be >= 0")
+        if times is not None and len(times) != n_steps + 1:
+            problems.append(f"times: {len(times)} communication points for {n_steps} steps "
+                            f"(want {n_steps + 1})")
 
         md = read_model_description(str(self.fmu_path), validate=False)
         if md.coSimulation is None:
             problems.append(f"{self.fmu_path.name}: not a co-simulation FMU")
+        elif (times is not None and len(set(b - a for a, b in zip(times, times[1:]))) > 1
+              and not md.coSimulation.canHandleVariableCommunicationStepSize):
+            problems.append(f"{self.fmu_path.name}: canHandleVariableCommunicationStepSize is "
+                            "false, but the communication points are uneven")
         by_name = {v.name: v for v in md.modelVariables}
 
         def lookup(name, role, causalities):
@@ -413,7 +437,12 @@ class _Problem:
             [float(inputs[n][k]) for n in self.in_names] for k in range(self.n_steps)
         ]
         self.par_values = [float(parameters[n]) for n in self.par_names]
-        self.times = communication_points(self.n_steps, self.step, self.start)
+        if times is None:
+            self.times = communication_points(self.n_steps, self.step, self.start)
+            self.steps = [self.step] * self.n_steps
+        else:
+            self.times = times
+            self.steps = [b - a for a, b in zip(times, times[1:])]
 
     def result(self, rows):
         """Turn per-step output rows into ``{name: [values]}``."""
@@ -452,8 +481,8 @@ def _fresh_slave_imports(unzipdir=None):
         sys.path[:] = [p for p in sys.path if p not in added]
 
 
-def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_steps=None,
-             initial=None):
+def run_fmpy(fmu_path, inputs, outputs, step=None, start=0.0, parameters=None, *,
+             n_steps=None, initial=None, times=None):
     """Step an FMU in fmpy with zero-order-hold inputs.
 
     Parameters
@@ -466,8 +495,8 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
         ``[t_k, t_k + step)``.  All sequences have the same length.
     outputs : list of str
         Real variables to read after each step.
-    step : float
-        Macro step size [s].
+    step : float, optional
+        Macro step size [s]; needed unless `times` is given.
     start : float, optional
         Start time ``t_0`` [s].
     parameters : mapping of str to float, optional
@@ -479,6 +508,11 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
         Input values at the start time ``t_0``, set in initialisation mode
         (the first sample of a replayed record) [unit of the input]; by default
         the inputs keep their start values until the first step's are set.
+    times : sequence of float, optional
+        The communication points ``t_0 < t_1 < ... < t_n`` [s] (``n + 1``
+        values for ``n`` steps), for instance a record's own time stamps;
+        they replace `step` and `start`, and uneven points need an FMU with
+        ``canHandleVariableCommunicationStepSize``.
 
     Returns
     -------
@@ -503,7 +537,8 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
     from fmpy.fmi1 import FMICallException
     from fmpy.fmi2 import FMU2Slave
 
-    prob = _Problem(fmu_path, inputs, outputs, step, start, parameters, n_steps, initial)
+    prob = _Problem(fmu_path, inputs, outputs, step, start, parameters, n_steps, initial,
+                    times)
     log = []
 
     def record(status, category, message):
@@ -546,7 +581,8 @@ def run_fmpy(fmu_path, inputs, outputs, step, start=0.0, parameters=None, *, n_s
                             call = "fmi2SetReal"
                             fmu.setReal(prob.in_vrs, u)
                         call = "fmi2DoStep"
-                        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=prob.step)
+                        fmu.doStep(currentCommunicationPoint=t,
+                                   communicationStepSize=prob.steps[k])
                         call = "fmi2GetReal"
                         rows.append(list(fmu.getReal(prob.out_vrs)) if prob.out_vrs else [])
                     call = "fmi2Terminate"

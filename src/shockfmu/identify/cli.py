@@ -157,15 +157,13 @@ def check_fmu(rep, ssv_path):
     for rec, pred in zip(rep.records, rep.calib["extended"]["preds"]):
         if rec.force is None:
             raise DataError("needs a measured force")
-        h = np.diff(rec.t)
-        if not np.allclose(h, h[0], rtol=1e-6):
-            raise DataError(f"{rec.name}: uneven sampling; the FMU check needs a fixed step")
         series = {"x": rec.x[1:].tolist(), "v": rec.v[1:].tolist()}
         for k, val in inputs.items():
             series[k] = [val] * (len(rec) - 1)
         initial = dict(inputs, x=float(rec.x[0]), v=float(rec.v[0]))  # sample 0 at t_0
-        F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], float(h[0]), parameters=vals,
-                                      initial=initial)["F"])
+        # Stepped at the record's own time stamps (even or not), as identify drove the core.
+        F = np.asarray(hosts.run_fmpy(fmu, series, ["F"], parameters=vals, initial=initial,
+                                      times=rec.t.tolist())["F"])
         dev = max(dev, float(np.max(np.abs(F - pred["F"][1:]))) / float(np.ptp(rec.force)))
         F = F[SETTLE - 1:]  # from rest: the first step takes the jump to the measured speed
         y = rec.force[SETTLE:]

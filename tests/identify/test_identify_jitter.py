@@ -28,6 +28,8 @@ the velocity derived from unevenly sampled displacement still bends away at the 
 (0.9 mm/s over the last twelve samples, against a smooth 0.2 mm/s on uniform samples).
 """
 
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -93,3 +95,21 @@ def test_run_fmpy_refuses_bad_communication_points(tmp_path):
         hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.002, 0.003])
     F = hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])["F"]
     assert len(F) == 2 and all(np.isfinite(F))
+
+    # An FMU that cannot vary its step: uneven points are refused, while time stamps
+    # that are even up to their rounding (0.1 * k) are not.
+    fixed = tmp_path / "fixed_step.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(fixed, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b'canHandleVariableCommunicationStepSize="true"',
+                                    b'canHandleVariableCommunicationStepSize="false"')
+            dst.writestr(info, data)
+    with pytest.raises(ParameterError, match=r"canHandleVariableCommunicationStepSize is "
+                                             r"false, but the communication points are uneven"):
+        hosts.run_fmpy(fixed, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])
+    stamps = [0.1 * k for k in range(11)]
+    assert len(set(np.diff(stamps))) > 1  # rounding: not all equal
+    F = hosts.run_fmpy(fixed, {"v": [0.1] * 10}, ["F"], times=stamps)["F"]
+    assert len(F) == 10 and all(np.isfinite(F))

@@ -350,6 +350,7 @@ class _Problem:
         parameters = dict(parameters or {})
         outputs = list(outputs)
         problems = []
+        times_ok = False
         if times is not None:
             times = [float(x) for x in times]
             if n_steps is None and not inputs:
@@ -364,6 +365,7 @@ class _Problem:
                                 f"(t[{k}] = {times[k]!r} s, t[{k + 1}] = "
                                 f"{times[k + 1] if k + 1 < len(times) else None!r} s)")
             else:  # the mean step stands in for `step` in the checks below
+                times_ok = True
                 start = times[0]
                 step = (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 1.0
         if times is None and not (isinstance(step, numbers.Real) and math.isfinite(step)
@@ -392,8 +394,10 @@ class _Problem:
         md = read_model_description(str(self.fmu_path), validate=False)
         if md.coSimulation is None:
             problems.append(f"{self.fmu_path.name}: not a co-simulation FMU")
-        elif (times is not None and len(set(b - a for a, b in zip(times, times[1:]))) > 1
-              and not md.coSimulation.canHandleVariableCommunicationStepSize):
+        elif (times_ok and len(times) > 2
+              and not md.coSimulation.canHandleVariableCommunicationStepSize
+              and max(abs((b - a) - step) for a, b in zip(times, times[1:])) > 1e-9 * step):
+            # (uneven beyond the rounding of time stamps that a fixed step leaves)
             problems.append(f"{self.fmu_path.name}: canHandleVariableCommunicationStepSize is "
                             "false, but the communication points are uneven")
         by_name = {v.name: v for v in md.modelVariables}

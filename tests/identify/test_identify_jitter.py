@@ -28,8 +28,6 @@ the velocity derived from unevenly sampled displacement still bends away at the 
 (0.9 mm/s over the last twelve samples, against a smooth 0.2 mm/s on uniform samples).
 """
 
-import zipfile
-
 import numpy as np
 import pytest
 
@@ -82,7 +80,7 @@ def test_fmu_check_steps_at_the_jittered_time_stamps(tmp_path, capsys):
     assert nrmse < 0.02, line
 
 
-def test_run_fmpy_refuses_bad_communication_points(tmp_path):
+def test_run_fmpy_refuses_bad_communication_points(monkeypatch):
     from shockfmu.errors import ParameterError
     from shockfmu.fmu import hosts
     from shockfmu.fmu.build import ensure_built
@@ -96,20 +94,23 @@ def test_run_fmpy_refuses_bad_communication_points(tmp_path):
     F = hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])["F"]
     assert len(F) == 2 and all(np.isfinite(F))
 
-    # An FMU that cannot vary its step: uneven points are refused, while time stamps
-    # that are even up to their rounding (0.1 * k) are not.
-    fixed = tmp_path / "fixed_step.fmu"
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(fixed, "w") as dst:
-        for info in src.infolist():
-            data = src.read(info)
-            if info.filename == "modelDescription.xml":
-                data = data.replace(b'canHandleVariableCommunicationStepSize="true"',
-                                    b'canHandleVariableCommunicationStepSize="false"')
-            dst.writestr(info, data)
+    # An FMU that cannot vary its step (its model description read as saying so): uneven
+    # points are refused, while time stamps that are even up to their rounding (0.1 * k)
+    # are not.
+    import fmpy
+
+    read = fmpy.read_model_description
+
+    def fixed_step(*args, **kwargs):
+        md = read(*args, **kwargs)
+        md.coSimulation.canHandleVariableCommunicationStepSize = False
+        return md
+
+    monkeypatch.setattr(fmpy, "read_model_description", fixed_step)
     with pytest.raises(ParameterError, match=r"canHandleVariableCommunicationStepSize is "
                                              r"false, but the communication points are uneven"):
-        hosts.run_fmpy(fixed, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])
+        hosts.run_fmpy(fmu, {"v": [0.1, 0.1]}, ["F"], times=[0.0, 0.001, 0.0025])
     stamps = [0.1 * k for k in range(11)]
     assert len(set(np.diff(stamps))) > 1  # rounding: not all equal
-    F = hosts.run_fmpy(fixed, {"v": [0.1] * 10}, ["F"], times=stamps)["F"]
+    F = hosts.run_fmpy(fmu, {"v": [0.1] * 10}, ["F"], times=stamps)["F"]
     assert len(F) == 10 and all(np.isfinite(F))

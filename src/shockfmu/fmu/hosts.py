@@ -350,7 +350,7 @@ class _Problem:
         parameters = dict(parameters or {})
         outputs = list(outputs)
         problems = []
-        times_ok = False
+        mean_step = None  # of valid communication points; it stands in for `step`
         if times is not None:
             times = [float(x) for x in times]
             if n_steps is None and not inputs:
@@ -364,10 +364,10 @@ class _Problem:
                 problems.append("times: must be finite and strictly increasing "
                                 f"(t[{k}] = {times[k]!r} s, t[{k + 1}] = "
                                 f"{times[k + 1] if k + 1 < len(times) else None!r} s)")
-            else:  # the mean step stands in for `step` in the checks below
-                times_ok = True
+            else:
                 start = times[0]
-                step = (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 1.0
+                mean_step = (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 1.0
+                step = mean_step
         if times is None and not (isinstance(step, numbers.Real) and math.isfinite(step)
                                   and step > 0):
             problems.append(f"step = {step!r} s: must be a finite number > 0")
@@ -394,9 +394,10 @@ class _Problem:
         md = read_model_description(str(self.fmu_path), validate=False)
         if md.coSimulation is None:
             problems.append(f"{self.fmu_path.name}: not a co-simulation FMU")
-        elif (times_ok and len(times) > 2
+        elif (mean_step is not None and len(times) > 2
               and not md.coSimulation.canHandleVariableCommunicationStepSize
-              and max(abs((b - a) - step) for a, b in zip(times, times[1:])) > 1e-9 * step):
+              and max(abs((b - a) - mean_step) for a, b in zip(times, times[1:]))
+              > 1e-9 * mean_step):
             # (uneven beyond the rounding of time stamps that a fixed step leaves)
             problems.append(f"{self.fmu_path.name}: canHandleVariableCommunicationStepSize is "
                             "false, but the communication points are uneven")

@@ -40,6 +40,19 @@ At tol 1e-4, over 1 s (measured before that change), the energy errors are 2-6
 times the fixed run's (rack-pinion E_harvested 20) with 48-70 % of its accepted
 steps but 1.5-2.6 times its macro steps (``benchmarks/bench_adaptive_accuracy.py``).
 
+Tried and not kept: the sources first in the step of ``H`` only, last in the two of
+``H/2`` (the graph's fixed-step order), so that the accepted halves hold the road as the
+fixed runs do while the whole step still sees a late source change. At tol 1e-3 the
+semi-active car met the target (travel 8.3e-3 against 1.3e-2, 816 accepted steps) and
+most errors of the others fell, by up to 7 times (viscous E_mech 2.8e-3 -> 3.9e-4, travel
+1.2e-2 -> 4.5e-3; the ball screw's E_mech and travel rose, 2.2e-3 -> 4.7e-3 and 1.4e-2 ->
+1.7e-2), but the other five still missed (mmr E_harvested 8.8e-3 against
+5.1e-3; rack-pinion travel 6.4e-3 against 2.6e-3), and at tol 1e-4 the mmr's E_harvested
+(5.6e-3 against 5.1e-3 with 2338 steps) and the rack-pinion's steps (3706) still did. The
+two step orders then differ by the whole source jump, however small the step: the event
+test's mass, at rest (compared scale 0) when its force steps, was rejected down to the
+smallest step (error 80 at h = 1e-7 s), and the backlash bench took 42477 steps.
+
 Tried and not kept: leaving the absorbers' cumulative energies out of step doubling
 (they start at zero, so measured against the largest magnitude so far they hold the
 start to microsecond steps). Over 0.25 s (full car 0.1 s), with the energies' error

@@ -218,20 +218,22 @@ class _RectifierBase(AbsorberBase):
         p, s, o = self.p, self.s, self.outputs
         omega, i = o[_OMEGA], abs(o[_I_GEN])
         emf = p["k_e"] * omega
-        over = []
-        if p["omega_rated"] > 0.0 and omega > p["omega_rated"]:
-            over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
-                        f"omega_rated = {p['omega_rated']:.4g} rad/s")
-        if p["V_rated"] > 0.0 and emf > p["V_rated"]:
-            over.append(f"EMF {emf:.4g} V > V_rated = {p['V_rated']:g} V")
-        if p["I_rated"] > 0.0 and i > p["I_rated"]:
-            over.append(f"current {i:.4g} A > I_rated = {p['I_rated']:g} A")
-        was = s.get("over_rating", False)
-        if over and not was:
+        w_rated, v_rated, i_rated = p["omega_rated"], p["V_rated"], p["I_rated"]
+        beyond = ((w_rated > 0.0 and omega > w_rated) or (v_rated > 0.0 and emf > v_rated)
+                  or (i_rated > 0.0 and i > i_rated))
+        if beyond and not s.get("over_rating", False):  # an excursion starts: name it
+            over = []
+            if w_rated > 0.0 and omega > w_rated:
+                over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
+                            f"omega_rated = {w_rated:.4g} rad/s")
+            if v_rated > 0.0 and emf > v_rated:
+                over.append(f"EMF {emf:.4g} V > V_rated = {v_rated:g} V")
+            if i_rated > 0.0 and i > i_rated:
+                over.append(f"current {i:.4g} A > I_rated = {i_rated:g} A")
             s["n_over_rating"] = s.get("n_over_rating", 0) + 1
             self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
                                  + "; ".join(over) + f" (excursion {s['n_over_rating']})")
-        s["over_rating"] = bool(over)
+        s["over_rating"] = beyond
         o[_N_OVER_RATING] = float(s.get("n_over_rating", 0))
 
     @staticmethod

@@ -142,6 +142,8 @@ def refine(variant, effects, params, inputs, records, masks, weights, names=None
     recs, ms = [], []
     for r, m in zip(records, masks):
         n = min(len(r), REFINE_SAMPLES)
+        if m[:n].any():  # the core is causal: no sample after the last training one is run
+            n = min(n, int(np.flatnonzero(m[:n])[-1]) + 1)
         recs.append(_prefix(r, n))
         ms.append(m[:n] & settled(r)[:n])
     p0, i0 = dict(params), dict(inputs)

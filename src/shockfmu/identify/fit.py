@@ -109,7 +109,7 @@ def settled(rec):
     return m
 
 
-def lowpass(t, u, tau):
+def lowpass(t, u, tau, h=None):
     """First-order low pass ``1 / (tau s + 1)`` of the columns of ``u`` (search smoothing).
 
     A signal filter (bilinear transform at the median sample step, started in
@@ -123,6 +123,10 @@ def lowpass(t, u, tau):
         Signal, samples along axis 0 (1-D or 2-D) [any unit].
     tau : float
         Time constant [s].
+    h : float, optional
+        Sample step [s] of the filter (default the median step of ``t``; given
+        when ``u`` is the start of a longer signal, so that the filter is the
+        longer signal's and its output the start of the longer one's).
 
     Returns
     -------
@@ -130,7 +134,8 @@ def lowpass(t, u, tau):
         The filtered signal, same shape and unit as ``u`` [any unit].
     """
     u = np.asarray(u, float)
-    h = float(np.median(np.diff(t)))
+    if h is None:
+        h = float(np.median(np.diff(t)))
     k = 2.0 * tau / h
     b = np.array([1.0, 1.0]) / (1.0 + k)
     a = np.array([1.0, (1.0 - k) / (1.0 + k)])
@@ -197,11 +202,17 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
         if 0 < len(keep) < len(masks):
             records = [records[i] for i in keep]
             masks = [masks[i] for i in keep]
-    recs = records
-    if limit is not None and any(len(r) > limit for r in records):
-        recs = [_prefix(r, limit) for r in records]
-        masks = [m[:limit] for m in masks]
-    masks = [m & settled(r) for r, m in zip(recs, masks)]
+    ns = [len(r) if limit is None else min(len(r), limit) for r in records]
+    # the low pass runs at the sample step of the samples searched (see ``limit``)
+    steps = [float(np.median(np.diff(r.t[:n]))) for r, n in zip(records, ns)] if smooth else None
+    if not predict:
+        # The cores are causal (a sample's output depends on the samples up to it only),
+        # so the samples after a record's last training sample change no row of the least
+        # squares: they are not run (the same solve, bit for bit, for less core time).
+        ns = [min(n, int(np.flatnonzero(m[:n])[-1]) + 1) if m[:n].any() else n
+              for n, m in zip(ns, masks)]
+    recs = [_prefix(r, n) for r, n in zip(records, ns)]
+    masks = [m[:n] & settled(r) for r, m, n in zip(recs, masks, ns)]
     cols = [model.columns(r, th) for r in recs]
     beta = {}
     loss = 0.0
@@ -215,8 +226,8 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
         hi = np.array([c.hi for c in cols[0][ch]])
         mats = [np.column_stack([c.values for c in cc[ch]]) for cc in cols]
         if smooth:
-            mats = [lowpass(r.t, M, smooth) for r, M in zip(recs, mats)]
-            ys = [lowpass(r.t, yy, smooth) for r, yy in zip(recs, ys)]
+            mats = [lowpass(r.t, M, smooth, h) for r, M, h in zip(recs, mats, steps)]
+            ys = [lowpass(r.t, yy, smooth, h) for r, yy, h in zip(recs, ys, steps)]
         X = np.vstack([M[m] for M, m in zip(mats, masks)])
         y = np.concatenate([yy[m] for yy, m in zip(ys, masks)])
         b = _lstsq(X, y, lo, hi)

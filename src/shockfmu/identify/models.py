@@ -56,6 +56,7 @@ Effects
 """
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 
@@ -373,20 +374,21 @@ def run(variant, params, inputs, rec):
     key = (id(rec), variant, tuple(sorted(params.items())), tuple(sorted(inputs.items())))
     hit = _RUNS.get(key)
     if hit is not None and hit[0] is rec:
-        return hit[1]
+        _RUNS.move_to_end(key)  # least recently used first out: the runs every trial shares
+        return hit[1]           # (housing columns, the baseline) stay while the trials pass
     core = registry.make(variant, **dict(params, **SAMPLED))
     out = drive(core, rec.t, rec.x, rec.v, R_load=inputs["R_load"],
                 R_jounce=inputs["R_jounce"], R_rebound=inputs["R_rebound"])
     res = {"F": np.asarray(out["F"]), "V": np.asarray(out["V_gen"])}
     _RUNS[key] = (rec, res)
-    _ORDER.append(key)
-    if len(_ORDER) > 400:
-        _RUNS.pop(_ORDER.pop(0), None)
+    if len(_RUNS) > RUNS_KEPT:
+        _RUNS.popitem(last=False)
     return res
 
 
-_RUNS = {}
-_ORDER = []
+#: core runs kept by :func:`run` (least recently used dropped first)
+RUNS_KEPT = 400
+_RUNS = OrderedDict()
 
 
 # --------------------------------------------------------------------------

@@ -204,7 +204,7 @@ def _fmt_metrics(m0, m1):
     return ", ".join(parts)
 
 
-def evidence(records, base_eval, ev, ctx, k):
+def evidence(records, base_eval, ev, ctx, k, base_pred=None):
     """Evidence string of one candidate.
 
     Parameters
@@ -217,13 +217,15 @@ def evidence(records, base_eval, ev, ctx, k):
         Scales of the data.
     k : int
         Parameters the candidate adds.
+    base_pred : dict, optional
+        ``base_eval.fit.predict(records)`` when the caller has it already.
 
     Returns
     -------
     str
         Held-out metrics and where the gain lies.
     """
-    p0 = base_eval.fit.predict(records)
+    p0 = base_eval.fit.predict(records) if base_pred is None else base_pred
     p1 = ev.fit.predict(records)
     ch = "F" if "F" in p0 else "V"
     rem = removal(records, p0, p1, ctx, ch)
@@ -284,6 +286,7 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
     kw = {} if penalty is None else {"penalty": penalty}
     base_model = base_eval.fit.model
     k0 = model_param_count(base_model)
+    base_pred = base_eval.fit.predict(records)  # the same for every candidate's evidence
     cands = []
     for eff in effects or APPLICABLE[variant]:
         model = Model(variant, (eff,), ctx)
@@ -293,7 +296,7 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
         s = score(base_eval.metrics, ev.metrics, k, base_eval.n_held, **kw)
         if not math.isfinite(s):
             s = -1e9
-        cands.append(Candidate(eff, s, evidence(records, base_eval, ev, ctx, k),
+        cands.append(Candidate(eff, s, evidence(records, base_eval, ev, ctx, k, base_pred),
                                ev.fit.parameters, ev.metrics, ev, k))
     cands.append(Candidate("none", 0.0, "no effect pays for its added parameters "
                            "on held-out data beyond this point", {}, base_eval.metrics,

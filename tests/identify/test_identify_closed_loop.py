@@ -59,6 +59,25 @@ def fmus():
     return ensure_built(list(CASES))
 
 
+@pytest.fixture(scope="module")
+def identified(tmp_path_factory):
+    """``identified(variant)``: identify run on the variant's case with ``out``, once per module.
+
+    Two tests use the rack-pinion identification (the same record, the same call);
+    they read its report and ``.ssv`` (a test that edits the ``.ssv`` edits a copy).
+    """
+    done = {}
+
+    def get(variant):
+        if variant not in done:
+            folder = tmp_path_factory.mktemp(f"closed_loop_{variant}")
+            path = CASES[variant](str(folder))
+            out = str(folder / "out")
+            done[variant] = (identify([path], variant=variant, out=out), out)
+        return done[variant]
+    return get
+
+
 def run_fmu(fmu, rec, ssv_path):
     vals = {k.split(".", 1)[1]: v for k, (v, _) in read_ssv(ssv_path).items()}
     inputs = {k: vals.pop(k) for k in INPUTS if k in vals}
@@ -73,10 +92,8 @@ def run_fmu(fmu, rec, ssv_path):
 
 
 @pytest.mark.parametrize("variant", list(CASES))
-def test_fmu_with_ssv_reproduces_identify(tmp_path, fmus, variant):
-    path = CASES[variant](str(tmp_path))
-    out = str(tmp_path / "out")
-    rep = identify([path], variant=variant, out=out)
+def test_fmu_with_ssv_reproduces_identify(fmus, identified, variant):
+    rep, out = identified(variant)
     rec = rep.records[0]
     F_fmu = run_fmu(fmus[variant], rec, os.path.join(out, f"{variant}.ssv"))
     F_id = rep.calib["extended"]["preds"][0]["F"][1:]
@@ -91,16 +108,15 @@ def test_fmu_with_ssv_reproduces_identify(tmp_path, fmus, variant):
     assert got == pytest.approx(claimed, rel=0.02, abs=1e-3)
 
 
-def test_ssv_without_the_baseline_does_not_reproduce(tmp_path, fmus):
+def test_ssv_without_the_baseline_does_not_reproduce(tmp_path, fmus, identified):
     # the check above can fail: the effect parameters alone (what the .ssv held
     # before) leave the FMU far from the prediction
-    path = CASES["rack_pinion"](str(tmp_path))
-    out = str(tmp_path / "out")
-    rep = identify([path], variant="rack_pinion", out=out)
-    ssv = os.path.join(out, "rack_pinion.ssv")
+    rep, out = identified("rack_pinion")
     from shockfmu.identify.ssv import write_ssv
 
-    vals = {k.split(".", 1)[1]: v for k, (v, _) in read_ssv(ssv).items()}
+    vals = {k.split(".", 1)[1]: v for k, (v, _) in
+            read_ssv(os.path.join(out, "rack_pinion.ssv")).items()}
+    ssv = str(tmp_path / "rack_pinion.ssv")  # a copy with F_c alone (the shared one stays)
     write_ssv(ssv, {k: vals[k] for k in ("F_c",)}, "rack_pinion")
     rec = rep.records[0]
     F_fmu = run_fmu(fmus["rack_pinion"], rec, ssv)

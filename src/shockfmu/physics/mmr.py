@@ -693,7 +693,11 @@ class _RectifierBase(AbsorberBase):
     def _propagate(self, mode, z0, hs, R_tot, u, compliant):
         p = self.p
         key = (mode, hs, R_tot)
-        P, G = self._cache.get(key, lambda: self._matrices(mode, hs, R_tot, compliant))
+        PG = self._cache.find(key)
+        if PG is None:
+            PG = self._matrices(mode, hs, R_tot, compliant)
+            self._cache.put(key, PG)
+        P, G = PG
         C = p["C_c"] if mode == 1 else 0.0
         f = p["f_10"] if z0[1] > 0.0 else 0.0
         if not compliant and mode == 1:

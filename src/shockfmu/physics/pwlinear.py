@@ -180,6 +180,23 @@ def apply(P, G, z, b):
         The state after the step [state units].
     """
     n = len(z)
+    # The cores' two and three states, written out (the hot path of every compliant
+    # substep); the sums in the loop's order, from 0.0, so the result is the loop's.
+    if n == 2:
+        (p0, p1), (q0, q1) = P
+        (g0, g1), (k0, k1) = G
+        z0, z1 = z
+        b0, b1 = b
+        return [0.0 + (p0 * z0 + g0 * b0) + (p1 * z1 + g1 * b1),
+                0.0 + (q0 * z0 + k0 * b0) + (q1 * z1 + k1 * b1)]
+    if n == 3:
+        (p0, p1, p2), (q0, q1, q2), (r0, r1, r2) = P
+        (g0, g1, g2), (k0, k1, k2), (m0, m1, m2) = G
+        z0, z1, z2 = z
+        b0, b1, b2 = b
+        return [0.0 + (p0 * z0 + g0 * b0) + (p1 * z1 + g1 * b1) + (p2 * z2 + g2 * b2),
+                0.0 + (q0 * z0 + k0 * b0) + (q1 * z1 + k1 * b1) + (q2 * z2 + k2 * b2),
+                0.0 + (r0 * z0 + m0 * b0) + (r1 * z1 + m1 * b1) + (r2 * z2 + m2 * b2)]
     out = [0.0] * n
     for i in range(n):
         Pi = P[i]

@@ -219,16 +219,18 @@ class _RectifierBase(AbsorberBase):
         omega, i = o[_OMEGA], abs(o[_I_GEN])
         emf = p["k_e"] * omega
         w_rated, v_rated, i_rated = p["omega_rated"], p["V_rated"], p["I_rated"]
-        beyond = ((w_rated > 0.0 and omega > w_rated) or (v_rated > 0.0 and emf > v_rated)
-                  or (i_rated > 0.0 and i > i_rated))
+        fast = w_rated > 0.0 and omega > w_rated
+        high_emf = v_rated > 0.0 and emf > v_rated
+        high_i = i_rated > 0.0 and i > i_rated
+        beyond = fast or high_emf or high_i
         if beyond and not s.get("over_rating", False):  # an excursion starts: name it
             over = []
-            if w_rated > 0.0 and omega > w_rated:
+            if fast:
                 over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
                             f"omega_rated = {w_rated:.4g} rad/s")
-            if v_rated > 0.0 and emf > v_rated:
+            if high_emf:
                 over.append(f"EMF {emf:.4g} V > V_rated = {v_rated:g} V")
-            if i_rated > 0.0 and i > i_rated:
+            if high_i:
                 over.append(f"current {i:.4g} A > I_rated = {i_rated:g} A")
             s["n_over_rating"] = s.get("n_over_rating", 0) + 1
             self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
@@ -693,11 +695,7 @@ class _RectifierBase(AbsorberBase):
     def _propagate(self, mode, z0, hs, R_tot, u, compliant):
         p = self.p
         key = (mode, hs, R_tot)
-        PG = self._cache.find(key)
-        if PG is None:
-            PG = self._matrices(mode, hs, R_tot, compliant)
-            self._cache.put(key, PG)
-        P, G = PG
+        P, G = self._cache.get(key, self._matrices, mode, hs, R_tot, compliant)
         C = p["C_c"] if mode == 1 else 0.0
         f = p["f_10"] if z0[1] > 0.0 else 0.0
         if not compliant and mode == 1:

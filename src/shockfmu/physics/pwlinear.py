@@ -219,15 +219,18 @@ class PropagatorCache:
         self.maxsize = maxsize
         self.data = {}
 
-    def get(self, key, build):
-        """Cached value for ``key``, built with ``build()`` on a miss.
+    def get(self, key, build, *args):
+        """Cached value for ``key``, built with ``build(*args)`` on a miss.
 
         Parameters
         ----------
         key : hashable
             What the value was built from (step, mode, parameters).
         build : callable
-            ``build()`` makes the value on a miss.
+            ``build(*args)`` makes the value on a miss.
+        *args : object
+            Arguments of ``build`` (a bound method and its arguments build no
+            closure on the hot path).
 
         Returns
         -------
@@ -238,7 +241,7 @@ class PropagatorCache:
         if val is None:
             if len(self.data) >= self.maxsize:
                 self.data.pop(next(iter(self.data)))
-            val = build()
+            val = build(*args)
             self.data[key] = val
         return val
 

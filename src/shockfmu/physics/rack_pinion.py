@@ -325,11 +325,7 @@ class RackPinionAbsorber(AbsorberBase):
         """State after ``hs`` in ``mode`` (no energies booked, ``z`` unchanged)."""
         p = self.p
         key = (mode, hs, R_tot)
-        PG = self._cache.find(key)
-        if PG is None:
-            PG = self._matrices(mode, hs, R_tot)
-            self._cache.put(key, PG)
-        P, G = PG
+        P, G = self._cache.get(key, self._matrices, mode, hs, R_tot)
         v1 = z[1]
         sv1 = 1.0 if v1 > 0.0 else (-1.0 if v1 < 0.0 else 0.0)
         edge = p["B"] * mode

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from shockfmu.errors import ParameterError
-from shockfmu.identify.fit import SETTLE, settled
+from shockfmu.identify.fit import SETTLE, settled, trained_length
 from shockfmu.identify.models import (defaults, is_mmr, known, load_start, run, switched_off,
                                       travel)
 from shockfmu.physics import registry
@@ -141,9 +141,7 @@ def refine(variant, effects, params, inputs, records, masks, weights, names=None
     names = names or refined_names(variant, effects, params, inputs, records)
     recs, ms = [], []
     for r, m in zip(records, masks):
-        n = min(len(r), REFINE_SAMPLES)
-        if m[:n].any():  # the core is causal: no sample after the last training one is run
-            n = min(n, int(np.flatnonzero(m[:n])[-1]) + 1)
+        n = trained_length(m, min(len(r), REFINE_SAMPLES))
         recs.append(_prefix(r, n))
         ms.append(m[:n] & settled(r)[:n])
     p0, i0 = dict(params), dict(inputs)

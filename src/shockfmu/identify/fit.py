@@ -109,6 +109,35 @@ def settled(rec):
     return m
 
 
+def trained_length(mask, n):
+    """How many of a record's first ``n`` samples a fit runs: up to its last training sample.
+
+    The cores are causal (a sample's output depends on the samples up to it
+    only), so the samples after the last training sample change no row of a
+    fit: they need not be run.
+
+    Parameters
+    ----------
+    mask : ndarray of bool
+        Training samples of the record [-].
+    n : int
+        Samples that would be run otherwise [-].
+
+    Returns
+    -------
+    int
+        ``n``, or fewer when the training samples end earlier [-] (``n`` when
+        there is none among the first ``n``).
+
+    Examples
+    --------
+    >>> trained_length(np.array([False, True, True, False, False]), 5)
+    3
+    """
+    idx = np.flatnonzero(mask[:n])
+    return int(idx[-1]) + 1 if len(idx) else n
+
+
 def lowpass(t, u, tau, h=None):
     """First-order low pass ``1 / (tau s + 1)`` of the columns of ``u`` (search smoothing).
 
@@ -205,12 +234,8 @@ def solve(model, records, th, masks, predict=False, limit=None, smooth=None):
     ns = [len(r) if limit is None else min(len(r), limit) for r in records]
     # the low pass runs at the sample step of the samples searched (see ``limit``)
     steps = [float(np.median(np.diff(r.t[:n]))) for r, n in zip(records, ns)] if smooth else None
-    if not predict:
-        # The cores are causal (a sample's output depends on the samples up to it only),
-        # so the samples after a record's last training sample change no row of the least
-        # squares: they are not run (the same solve, bit for bit, for less core time).
-        ns = [min(n, int(np.flatnonzero(m[:n])[-1]) + 1) if m[:n].any() else n
-              for n, m in zip(ns, masks)]
+    if not predict:  # the same solve, bit for bit, for less core time
+        ns = [trained_length(m, n) for n, m in zip(ns, masks)]
     recs = [_prefix(r, n) for r, n in zip(records, ns)]
     masks = [m[:n] & settled(r) for r, m, n in zip(recs, masks, ns)]
     cols = [model.columns(r, th) for r in recs]

@@ -178,6 +178,10 @@ class RackPinionAbsorber(AbsorberBase):
         if not self.rigid and self.m1 <= 0.0:
             raise ParameterError("J_G + J_m = 0: the compliant model needs a driven inertia")
         self._cache = PropagatorCache()
+        # Parameters of the contact substeps (_step_compliant), looked up once (fixed once
+        # built), and n k_e, the leading factor of the algebraic current n k_e v_1 / R_tot.
+        self._contact = (p["B"], p["K_b"], p["C_b"], p["f_10"], p["L"], p["R_internal"],
+                         p["k_t"], p["k_e"], p["eta"], p["h_max"], self.n * p["k_e"])
 
     def _trans_state(self):
         return {"i": 0.0, "d": 0.0, "v1": 0.0}
@@ -280,86 +284,98 @@ class RackPinionAbsorber(AbsorberBase):
         return midpoint_propagator(A, hs)
 
     def _step_compliant(self, h, v, R):
-        p = self.p
+        """Substeps of the contact (gap ``B``, stiffness ``K_b``, damping ``C_b``) with ``v`` held.
+
+        Each substep propagates ``z = (d, v_1[, i])`` exactly for its mode (in
+        the gap, or on either edge) with the input ``b`` of that mode held; a
+        change of mode inside a substep is located on the gap edge by linear
+        interpolation and the substep split there. Energies are booked per
+        segment at the midpoint values: the impulse of the contact force, the
+        generator's split (:func:`~shockfmu.physics.generator.generator_energy_split`),
+        the contact damping's and the friction ``f_10``'s losses. One loop on
+        local floats: this is the per-sample path of every compliant fit.
+        """
         s = self.s
-        R_tot = p["R_internal"] + R
-        use_L = p["L"] > 0.0 and R_tot < math.inf
-        acc = [0.0, 0.0, 0.0]  # impulse J, E_load, E_loss
-        if p["L"] > 0.0 and not use_L:  # open circuit: the current stops at once
-            acc[2] += 0.5 * p["L"] * s["i"] ** 2
+        B, K_b, C_b, f_10, L, R_int, k_t, k_e, eta, h_max, nke = self._contact
+        m1 = self.m1
+        n = self.n
+        R_tot = R_int + R
+        R_b = R_tot - R_int  # the load as the booking sees it
+        use_L = L > 0.0 and R_tot < math.inf
+        J = E_load = E_loss = 0.0  # impulse, energy into the load, losses
+        if L > 0.0 and not use_L:  # open circuit: the current stops at once
+            E_loss += 0.5 * L * s["i"] ** 2
             s["i"] = 0.0
-        nsub = max(1, int(math.ceil(h / p["h_max"] - 1e-9)))
+        nsub = max(1, int(math.ceil(h / h_max - 1e-9)))
         hs = h / nsub
         z = [s["d"], s["v1"], s["i"]] if use_L else [s["d"], s["v1"]]
+        cache, matrices, mode_of = self._cache, self._matrices, self._mode
+        regular = [None, None, None]  # propagators of a whole substep, by mode (0, 1, -1)
+        mode = mode_of(z[0])
         for _ in range(nsub):
             rem = hs
             guard = 0
             while rem > 0.0:
                 guard += 1
-                mode = self._mode(z[0])
-                z1 = self._propagate(z, mode, rem, R_tot, v)
-                mode1 = self._mode(z1[0])
-                if mode1 == mode or guard > MAX_EVENTS:  # (the rest unlocated: MAX_EVENTS)
-                    z = self._finish(z, z1, mode, rem, R_tot, v, acc)
+                # The input of the mode, held over the segment.
+                v1 = z[1]
+                sv1 = 1.0 if v1 > 0.0 else (-1.0 if v1 < 0.0 else 0.0)
+                edge_m = B * mode
+                K = K_b if mode else 0.0
+                C = C_b if mode else 0.0
+                bb = (-K * edge_m + C * v - f_10 * sv1) / m1
+                b = [v, bb, 0.0] if use_L else [v, bb]
+                if rem == hs:
+                    PG = regular[mode]
+                    if PG is None:
+                        PG = regular[mode] = cache.get((mode, hs, R_tot), matrices, mode, hs,
+                                                       R_tot)
+                else:
+                    PG = cache.get((mode, rem, R_tot), matrices, mode, rem, R_tot)
+                z1 = apply(PG[0], PG[1], z, b)
+                mode1 = mode_of(z1[0])
+                event = mode1 != mode and guard <= MAX_EVENTS  # (beyond: the rest unlocated)
+                part = rem
+                if event:
+                    # Locate the crossing of the gap edge (linear in the substep).
+                    edge = (B if (mode == 1 or mode1 == 1) else -B)
+                    d0, d1 = z[0], z1[0]
+                    theta = (edge - d0) / (d1 - d0) if d1 != d0 else 1.0
+                    theta = min(max(theta, 0.0), 1.0)
+                    part = rem * theta
+                    if part > 1e-15:
+                        P, G = cache.get((mode, part, R_tot), matrices, mode, part, R_tot)
+                        z1 = apply(P, G, z, b)
+                if not event or part > 1e-15:
+                    # Book the segment from z to z1 at its midpoint values.
+                    dm = 0.5 * (z[0] + z1[0])
+                    v1m = 0.5 * (z[1] + z1[1])
+                    im = 0.5 * (z[2] + z1[2]) if use_L else nke * v1m / R_tot
+                    # Friction cannot reverse the driven part: stop it and book its energy
+                    # as loss. (After the midpoint values: the midpoint rule's energy balance
+                    # holds for the propagated end state, and the stop then takes its
+                    # kinetic energy.)
+                    extra = 0.0
+                    if mode == 0 and sv1 != 0.0 and z1[1] * sv1 < 0.0:
+                        extra = 0.5 * m1 * z1[1] ** 2
+                        z1[1] = 0.0
+                    F_i = (K * (dm - edge_m) + C * (v - v1m)) if mode else 0.0
+                    J += part * F_i
+                    e_load, e_loss = generator_energy_split(
+                        R_b, R_int, k_t, k_e, eta, part * im * im, part * n * im * v1m)
+                    E_load += e_load
+                    E_loss += (e_loss + part * C * (v - v1m) ** 2 + part * f_10 * sv1 * v1m
+                               + extra)
+                    z = z1
+                if event:
+                    # Step onto the edge exactly so the next mode is taken from the motion.
+                    z[0] = edge + (1e-15 if d1 > d0 else -1e-15) * max(1.0, abs(edge))
+                    rem -= part
+                    mode = mode_of(z[0])
+                else:
                     rem = 0.0
-                    continue
-                # Locate the crossing of the gap edge (linear in the substep).
-                B = p["B"]
-                edge = (B if (mode == 1 or mode1 == 1) else -B)
-                d0, d1 = z[0], z1[0]
-                theta = (edge - d0) / (d1 - d0) if d1 != d0 else 1.0
-                theta = min(max(theta, 0.0), 1.0)
-                part = rem * theta
-                if part > 1e-15:
-                    z = self._finish(z, self._propagate(z, mode, part, R_tot, v), mode, part,
-                                     R_tot, v, acc)
-                # Step onto the edge exactly so the next mode is taken from the motion.
-                z[0] = edge + (1e-15 if d1 > d0 else -1e-15) * max(1.0, abs(edge))
-                rem -= part
+                    mode = mode1  # (the booking leaves z[0] as propagated)
         s["d"], s["v1"] = z[0], z[1]
         if use_L:
             s["i"] = z[2]
-        return acc[0], acc[1], acc[2], None
-
-    def _propagate(self, z, mode, hs, R_tot, v):
-        """State after ``hs`` in ``mode`` (no energies booked, ``z`` unchanged)."""
-        p = self.p
-        key = (mode, hs, R_tot)
-        P, G = self._cache.get(key, self._matrices, mode, hs, R_tot)
-        v1 = z[1]
-        sv1 = 1.0 if v1 > 0.0 else (-1.0 if v1 < 0.0 else 0.0)
-        edge = p["B"] * mode
-        K = p["K_b"] if mode else 0.0
-        C = p["C_b"] if mode else 0.0
-        bb = (-K * edge + C * v - p["f_10"] * sv1) / self.m1
-        b = [v, bb, 0.0] if len(z) == 3 else [v, bb]
-        return apply(P, G, z, b)
-
-    def _finish(self, z, z1, mode, hs, R_tot, v, acc):
-        """Book the energies of a substep from ``z`` to ``z1`` in ``mode``; return ``z1``."""
-        p = self.p
-        v1 = z[1]
-        sv1 = 1.0 if v1 > 0.0 else (-1.0 if v1 < 0.0 else 0.0)
-        edge = p["B"] * mode
-        K = p["K_b"] if mode else 0.0
-        C = p["C_b"] if mode else 0.0
-        dm = 0.5 * (z[0] + z1[0])
-        v1m = 0.5 * (z[1] + z1[1])
-        if len(z) == 3:
-            im = 0.5 * (z[2] + z1[2])
-        else:
-            im = self.n * p["k_e"] * v1m / R_tot
-        # Friction cannot reverse the driven part: stop it and book its energy as loss.
-        # (After the midpoint values: the midpoint rule's energy balance holds for the
-        # propagated end state, and the stop then takes its kinetic energy.)
-        extra = 0.0
-        if mode == 0 and sv1 != 0.0 and z1[1] * sv1 < 0.0:
-            extra = 0.5 * self.m1 * z1[1] ** 2
-            z1[1] = 0.0
-        F_i = (K * (dm - edge) + C * (v - v1m)) if mode else 0.0
-        R = R_tot - p["R_internal"]
-        acc[0] += hs * F_i
-        E_load, E_loss = self._gen_split(R, hs * im * im, hs * self.n * im * v1m)
-        acc[1] += E_load
-        acc[2] += (E_loss + hs * C * (v - v1m) ** 2 + hs * p["f_10"] * sv1 * v1m + extra)
-        return z1
+        return J, E_load, E_loss, None

@@ -49,10 +49,47 @@ def solve(A, b):
     >>> solve([[2.0, 0.0], [0.0, 4.0]], [2.0, 2.0])
     [1.0, 0.5]
     """
-    n = len(b)
-    M = [list(A[i]) + [b[i]] for i in range(n)]
+    return solve_columns(A, [b])[0]
+
+
+def solve_columns(A, columns):
+    """Solve ``A x = b`` for every ``b`` of ``columns`` with one elimination.
+
+    Partial pivoting (the first row of largest magnitude), the row operations
+    and the back substitution are those of a single right-hand side, in the
+    same order, so each solution is the one of that column alone.
+
+    Parameters
+    ----------
+    A : list of list of float
+        Square matrix, row by row [any unit].
+    columns : list of list of float
+        Right-hand sides [any unit].
+
+    Returns
+    -------
+    list of list of float
+        One solution per right-hand side [unit of b / unit of A].
+
+    Raises
+    ------
+    ZeroDivisionError
+        When ``A`` is singular.
+
+    Examples
+    --------
+    >>> solve_columns([[2.0, 0.0], [0.0, 4.0]], [[2.0, 2.0], [0.0, 8.0]])
+    [[1.0, 0.5], [0.0, 2.0]]
+    """
+    n = len(A)
+    width = n + len(columns)
+    M = [list(A[i]) + [b[i] for b in columns] for i in range(n)]
     for c in range(n):
-        piv = max(range(c, n), key=lambda r: abs(M[r][c]))
+        piv, big = c, abs(M[c][c])
+        for r in range(c + 1, n):
+            a = abs(M[r][c])
+            if a > big:
+                piv, big = r, a
         if M[piv][c] == 0.0:
             raise ZeroDivisionError("singular matrix in the implicit step")
         M[c], M[piv] = M[piv], M[c]
@@ -61,15 +98,19 @@ def solve(A, b):
             f = M[r][c] / pc[c]
             if f != 0.0:
                 Mr = M[r]
-                for k in range(c, n + 1):
+                for k in range(c, width):
                     Mr[k] -= f * pc[k]
-    x = [0.0] * n
-    for r in range(n - 1, -1, -1):
-        acc = M[r][n]
-        for k in range(r + 1, n):
-            acc -= M[r][k] * x[k]
-        x[r] = acc / M[r][r]
-    return x
+    out = []
+    for j in range(n, width):
+        x = [0.0] * n
+        for r in range(n - 1, -1, -1):
+            Mr = M[r]
+            acc = Mr[j]
+            for k in range(r + 1, n):
+                acc -= Mr[k] * x[k]
+            x[r] = acc / Mr[r]
+        out.append(x)
+    return out
 
 
 def midpoint_propagator(A, h):
@@ -89,15 +130,12 @@ def midpoint_propagator(A, h):
     """
     n = len(A)
     Lm = [[(1.0 if i == j else 0.0) - 0.5 * h * A[i][j] for j in range(n)] for i in range(n)]
-    cols_P = []
-    cols_G = []
-    for j in range(n):
-        rhs = [(1.0 if i == j else 0.0) + 0.5 * h * A[i][j] for i in range(n)]
-        cols_P.append(solve(Lm, rhs))
-        e = [h if i == j else 0.0 for i in range(n)]
-        cols_G.append(solve(Lm, e))
-    P = [[cols_P[j][i] for j in range(n)] for i in range(n)]
-    G = [[cols_G[j][i] for j in range(n)] for i in range(n)]
+    # The columns of I + hA/2 and of h I, solved with one elimination of Lm.
+    rhs = ([[(1.0 if i == j else 0.0) + 0.5 * h * A[i][j] for i in range(n)] for j in range(n)]
+           + [[h if i == j else 0.0 for i in range(n)] for j in range(n)])
+    cols = solve_columns(Lm, rhs)
+    P = [[cols[j][i] for j in range(n)] for i in range(n)]
+    G = [[cols[n + j][i] for j in range(n)] for i in range(n)]
     return P, G
 
 

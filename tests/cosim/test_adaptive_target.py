@@ -68,6 +68,29 @@ clutch engagements are then no longer refined (``quarter_car_mmr`` over 0.3 s: m
 step 93 us where the force changes fastest against 283 us elsewhere, 7 us against
 212 us with the energies compared, ``test_adaptive_systems.py``): the vehicle's states
 do not see the engagement at that step.
+
+What a schedule known in advance reaches (a probe, not shipped: fixed-step Gauss-Seidel
+stepped over a given list of steps). With ``h(t)`` proportional to ``1/sqrt(c(t))``,
+``c`` the reference run's ``|dF/dt| / max |F| + |dv/dt| / max |v|`` averaged over 0.5 or
+2 ms (an error per step held constant, with a step that changes smoothly), 2000 steps
+(the full car 800) meet the target on five systems, and no step is doubled: averaged
+over 2 ms, mmr E_mech, E_harvested, travel 1.0e-3, 1.3e-3, 2.9e-3 against 3.9e-3,
+5.1e-3, 1.6e-2; ball screw 1.4e-3, 1.3e-3, 1.0e-2 against 7.7e-3, 8.7e-3, 1.6e-2;
+viscous 7.6e-4, travel 1.1e-3 against 8.0e-4, 1.2e-3; the full car (0.5 ms average)
+2.4e-3, 4.0e-3, 4.8e-3 against 5.9e-3, 5.6e-3, 8.0e-3; the semi-active car (0.5 ms
+average) 1.5e-3, 3.4e-4, 3.6e-3 against 4.4e-3, 1.1e-3, 1.3e-2 (over 2 ms its
+E_harvested is 1.5e-2). The rack-pinion misses with either average (2 ms: 2.4e-3,
+1.8e-3, 3.1e-3 against 1.3e-3, 7.0e-4, 2.6e-3). The same error per step estimated as the
+run goes, the zero-order hold's defect ``H |y(t + H) - y(t)|`` of every connected output
+(no step doubling), misses: mmr at tol 1e-2 E_harvested 1.3e-2 with 1907 accepted and
+746 rejected steps, the viscous car's travel 7.3e-3 with 1684; with the rate held at its
+peak over the last ms and steps rejected only above 4 times the tolerance, the mmr meets
+the target at tol 1.5e-2 (2.7e-3, 4.2e-3, 1.1e-2 with 2387 steps), the other five do not
+at 1e-2, 1.5e-2 or 2e-2 (viscous travel 5.2e-3 with 3249 steps at 1e-2; the semi-active
+car's E_harvested 1.1e-2 to 2.0e-2). A causal controller cannot shrink the step before a
+clutch engages, so its steps change from one to the next, and the coupling pays for
+every change: fixed-step Gauss-Seidel over random steps of 0.05 to 0.15 ms leaves the
+rack-pinion's E_mech 2.4e-3 off, against 1.3e-3 at a uniform 0.1 ms.
 """
 
 from pathlib import Path

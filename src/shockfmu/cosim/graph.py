@@ -33,6 +33,7 @@ the master steps together and then solves.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from shockfmu.errors import CouplingError
@@ -70,6 +71,9 @@ class UnitInterface:
         ``canGetAndSetFMUstate`` of the ``CoSimulation`` element.
     can_handle_variable_step : bool
         ``canHandleVariableCommunicationStepSize``.
+    ranges : dict
+        Input name -> ``(min, max)`` declared [input unit]; ``-inf``, ``inf``
+        where the modelDescription declares none.
     """
 
     name: str
@@ -82,6 +86,7 @@ class UnitInterface:
     feedthrough: dict = field(default_factory=dict)
     can_get_set_state: bool = False
     can_handle_variable_step: bool = True
+    ranges: dict = field(default_factory=dict)
 
     def unit_of(self, variable):
         """Declared unit symbol of ``variable`` (``None`` when it has none).
@@ -156,6 +161,8 @@ def read_interface(component):
         iface.variables[v.name] = (v.valueReference, v.type, v.causality, unit, v.start)
         if v.causality == "input":
             iface.inputs.append(v.name)
+            iface.ranges[v.name] = (_bound(component, v, "min", -math.inf),
+                                    _bound(component, v, "max", math.inf))
         elif v.causality == "output":
             iface.outputs.append(v.name)
     declared = {}
@@ -170,6 +177,23 @@ def read_interface(component):
         # An output missing from <Outputs> is a broken modelDescription; be safe.
         iface.feedthrough[name] = declared.get(name, frozenset(iface.inputs))
     return iface
+
+
+def _bound(component, v, which, default):
+    """Declared ``min`` or ``max`` of variable ``v`` (or of its type) as a float."""
+    text = getattr(v, which, None)
+    if text is None and getattr(v, "declaredType", None) is not None:
+        text = getattr(v.declaredType, which, None)
+    if text is None:
+        return default
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if math.isnan(value):
+        raise CouplingError(f"component {component.name!r}: {component.source}: variable "
+                            f"{v.name!r} declares {which} = {text!r}, not a number")
+    return value
 
 
 def strongly_connected_components(nodes, successors):

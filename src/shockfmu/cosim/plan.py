@@ -16,6 +16,7 @@ t : time [s];  h : communication step [s]
 from __future__ import annotations
 
 import ctypes
+import math
 
 import numpy as np
 
@@ -45,16 +46,22 @@ class Connection:
         Unit conversion offset [input unit].
     earlier : bool
         Whether the source unit steps before this one (Gauss-Seidel).
+    lo, hi : float
+        The input's declared ``min`` and ``max`` [input unit] (``-inf``,
+        ``inf``: none). A value the master computes rather than takes from
+        the source (an extrapolation, an iterate) stays within them.
     """
 
-    __slots__ = ("i", "J", "factor", "offset", "earlier")
+    __slots__ = ("i", "J", "factor", "offset", "earlier", "lo", "hi")
 
-    def __init__(self, i, J, factor, offset, earlier=False):
+    def __init__(self, i, J, factor, offset, earlier=False, lo=-math.inf, hi=math.inf):
         self.i = i
         self.J = J
         self.factor = float(factor)
         self.offset = float(offset)
         self.earlier = bool(earlier)
+        self.lo = float(lo)
+        self.hi = float(hi)
 
     def apply(self, y):
         """The input value for the source value ``y``: ``factor * y + offset``.
@@ -565,8 +572,9 @@ def compile_plan(system, graph, pool, t0, t_end, *, algorithm, consistent_output
                 needed |= deps
         for i, c in enumerate(connected_in.get(name, ())):
             earlier = algorithm != "jacobi" and order_pos[c.start_element] < order_pos[name]
+            lo, hi = ifaces[name].ranges.get(c.end_connector, (-math.inf, math.inf))
             conn = Connection(i, index[(c.start_element, c.start_connector)], c.factor,
-                              c.offset, earlier)
+                              c.offset, earlier, lo, hi)
             u.conns.append(conn)
             if c.end_connector in needed:
                 u.ft_conns.append(conn)

@@ -955,6 +955,9 @@ def _steps_text(result):
     if "coupling_evaluations" in stats:
         steps += (f"; implicit coupling, {stats['coupling_evaluations']} evaluations, "
                   f"{stats['coupling_unconverged']} steps not converged")
+    if stats.get("extrapolation_held"):
+        steps += (f"; {stats['extrapolation_held']} extrapolated inputs beyond their declared "
+                  "range held at the source's value")
     return steps
 
 

@@ -58,6 +58,9 @@ class ExplicitStepper:
         self._rows = None  # bound by simple_step's first call
         self._ft_rows = None  # the feed-through pass, bound with _rows
         self._in_rows = None  # Jacobi's input pass, bound with _rows
+        if self.p:
+            # Inputs held at the source's value because the extrapolation left their range.
+            plan.stats.setdefault("extrapolation_held", 0)
 
     def fixed_step(self):
         """The step function of a fixed-step run: ``f(t, h)``.
@@ -109,6 +112,10 @@ class ExplicitStepper:
     def hold(self, u, p, we, wi):
         """Set the held input values of ``u`` for this step.
 
+        An extrapolated value outside the input's declared ``min``/``max``
+        is replaced by the source's current value (what order 0 holds) and
+        counted in ``stats["extrapolation_held"]``.
+
         Parameters
         ----------
         u : shockfmu.cosim.plan.Unit
@@ -145,6 +152,11 @@ class ExplicitStepper:
             else:
                 raw = e0 * H0[J] + e1 * H1[J] + e2 * H2[J]
             val = c.apply(raw)
+            if not c.lo <= val <= c.hi:
+                # Beyond the input's declared range (a polynomial through a jump of the
+                # source overshoots): the source's value itself, as order 0 holds it.
+                val = c.apply(big[J])
+                plan.stats["extrapolation_held"] += 1
             if val != inp[c.i]:
                 inp[c.i] = val
                 changed = True

@@ -58,6 +58,9 @@ class ImplicitStepper:
             self.by_unit.append((u, ks))
         self.jacobian = None
         self.notes = []
+        # The inputs' declared ranges: the line search keeps every iterate inside them.
+        self.lo = np.array([c.lo for _u, c in self.slots])
+        self.hi = np.array([c.hi for _u, c in self.slots])
         missing = [u.name for u, _ in self.by_unit if not u.iface.can_get_set_state]
         if missing:
             raise CouplingError(
@@ -159,12 +162,20 @@ class ImplicitStepper:
                     continue
                 # Backtracking: a force that switches (a clutch engaging, a direction
                 # reversal) makes g only piecewise smooth.
+                # An iterate outside an input's declared range (a load resistance below
+                # zero) is shortened like one that does not descend; none inside: stay.
                 norm0, lam = max_abs(r), 1.0
                 while True:
                     zn = z + lam * delta
-                    gn = evaluate(zn)
-                    rn = gn - zn
-                    if max_abs(rn) < norm0 or lam < IMPLICIT_MIN_DAMPING:
+                    inside = bool(np.all((zn >= self.lo) & (zn <= self.hi)))
+                    if inside:
+                        gn = evaluate(zn)
+                        rn = gn - zn
+                        if max_abs(rn) < norm0:
+                            break
+                    if lam < IMPLICIT_MIN_DAMPING:
+                        if not inside:
+                            zn, gn, rn = z, g, r
                         break
                     lam *= 0.5
                 stats["coupling_iterations"] += 1

@@ -50,7 +50,8 @@ from shockfmu.errors import ParameterError
 from shockfmu.physics.absorber import AbsorberBase, housing_parameters
 from shockfmu.physics.generator import generator_energy_split
 from shockfmu.physics.ports import absorber_inputs
-from shockfmu.physics.pwlinear import MAX_EVENTS, PropagatorCache, apply, midpoint_propagator
+from shockfmu.physics.pwlinear import (MAX_EVENTS, PropagatorCache, apply, midpoint_propagator,
+                                       midpoint_propagator2)
 from shockfmu.physics.transmission import (driven_mass_ch2, generator_damping_at_input,
                                            rack_pinion_ratio)
 from shockfmu.physics.unit import Var
@@ -278,18 +279,21 @@ class RackPinionAbsorber(AbsorberBase):
             A = [[0.0, -1.0, 0.0],
                  [K / m1, -C / m1, -n * p["k_t"] / (p["eta"] * m1)],
                  [0.0, n * p["k_e"] / p["L"], -R_tot / p["L"]]]
-        else:
-            c_g = generator_damping_at_input(n, p["k_t"], p["k_e"], p["eta"], R_tot)
-            A = [[0.0, -1.0], [K / m1, -(C + c_g) / m1]]
-        return midpoint_propagator(A, hs)
+            return midpoint_propagator(A, hs)
+        # Two states (the current algebraic): the closed form, bit for bit the list version's.
+        c_g = generator_damping_at_input(n, p["k_t"], p["k_e"], p["eta"], R_tot)
+        P00, P01, P10, P11, G00, G01, G10, G11 = midpoint_propagator2(
+            0.0, -1.0, K / m1, -(C + c_g) / m1, hs)
+        return [[P00, P01], [P10, P11]], [[G00, G01], [G10, G11]]
 
     def _step_compliant(self, h, v, R):
         """Substeps of the contact (gap ``B``, stiffness ``K_b``, damping ``C_b``) with ``v`` held.
 
-        Each substep propagates ``z = (d, v_1[, i])`` exactly for its mode (in
-        the gap, or on either edge) with the input ``b`` of that mode held; a
-        change of mode inside a substep is located on the gap edge by linear
-        interpolation and the substep split there. Energies are booked per
+        Each substep propagates ``z = (d, v_1[, i])`` with the midpoint rule of
+        its mode's linear dynamics (in the gap, or on either edge;
+        :func:`~shockfmu.physics.pwlinear.midpoint_propagator`), the input ``b``
+        of that mode held; a change of mode inside a substep is located on the
+        gap edge by linear interpolation and the substep split there. Energies are booked per
         segment at the midpoint values: the impulse of the contact force, the
         generator's split (:func:`~shockfmu.physics.generator.generator_energy_split`),
         the contact damping's and the friction ``f_10``'s losses. One loop on
@@ -330,8 +334,8 @@ class RackPinionAbsorber(AbsorberBase):
                     if PG is None:
                         PG = regular[mode] = cache.get((mode, hs, R_tot), matrices, mode, hs,
                                                        R_tot)
-                else:
-                    PG = cache.get((mode, rem, R_tot), matrices, mode, rem, R_tot)
+                else:  # the rest of a substep after an event: built, not cached
+                    PG = matrices(mode, rem, R_tot)
                 z1 = apply(PG[0], PG[1], z, b)
                 mode1 = mode_of(z1[0])
                 event = mode1 != mode and guard <= MAX_EVENTS  # (beyond: the rest unlocated)
@@ -344,7 +348,7 @@ class RackPinionAbsorber(AbsorberBase):
                     theta = min(max(theta, 0.0), 1.0)
                     part = rem * theta
                     if part > 1e-15:
-                        P, G = cache.get((mode, part, R_tot), matrices, mode, part, R_tot)
+                        P, G = matrices(mode, part, R_tot)
                         z1 = apply(P, G, z, b)
                 if not event or part > 1e-15:
                     # Book the segment from z to z1 at its midpoint values.

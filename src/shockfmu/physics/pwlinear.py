@@ -24,34 +24,6 @@ step so that a step costs two small matrix-vector products.
 MAX_EVENTS = 8
 
 
-def solve(A, b):
-    """Solve ``A x = b`` for a small dense matrix (lists) by Gaussian elimination.
-
-    Parameters
-    ----------
-    A : list of list of float
-        Square matrix, row by row [any unit].
-    b : list of float
-        Right-hand side [any unit].
-
-    Returns
-    -------
-    list of float
-        The solution ``x`` [unit of b / unit of A].
-
-    Raises
-    ------
-    ZeroDivisionError
-        When ``A`` is singular.
-
-    Examples
-    --------
-    >>> solve([[2.0, 0.0], [0.0, 4.0]], [2.0, 2.0])
-    [1.0, 0.5]
-    """
-    return solve_columns(A, [b])[0]
-
-
 def solve_columns(A, columns):
     """Solve ``A x = b`` for every ``b`` of ``columns`` with one elimination.
 
@@ -140,8 +112,9 @@ def midpoint_propagator(A, h):
 
 
 def _solve2(L00, L01, L10, L11, b0, b1):
-    """:func:`solve` for a 2 x 2 system, with the same pivoting and operation order."""
-    if abs(L10) > abs(L00):  # max() in solve keeps the first row on a tie
+    """:func:`solve_columns` for a 2 x 2 system and one column, with the same pivoting and
+    operation order."""
+    if abs(L10) > abs(L00):  # solve_columns keeps the first row on a tie
         p0, p1, pb, q0, q1, qb = L10, L11, b1, L00, L01, b0
     else:
         p0, p1, pb, q0, q1, qb = L00, L01, b0, L10, L11, b1

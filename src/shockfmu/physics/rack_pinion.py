@@ -293,11 +293,12 @@ class RackPinionAbsorber(AbsorberBase):
         its mode's linear dynamics (in the gap, or on either edge;
         :func:`~shockfmu.physics.pwlinear.midpoint_propagator`), the input ``b``
         of that mode held; a change of mode inside a substep is located on the
-        gap edge by linear interpolation and the substep split there. Energies are booked per
-        segment at the midpoint values: the impulse of the contact force, the
-        generator's split (:func:`~shockfmu.physics.generator.generator_energy_split`),
-        the contact damping's and the friction ``f_10``'s losses. One loop on
-        local floats: this is the per-sample path of every compliant fit.
+        gap edge by linear interpolation and the substep split there. Energies
+        are booked per segment at the midpoint values: the impulse of the
+        contact force, the generator's split
+        (:func:`~shockfmu.physics.generator.generator_energy_split`), the
+        contact damping's and the friction ``f_10``'s losses. One loop on local
+        floats: this is the per-sample path of every compliant fit.
         """
         s = self.s
         B, K_b, C_b, f_10, L, R_int, k_t, k_e, eta, h_max, nke = self._contact

@@ -250,10 +250,8 @@ class PropagatorCache:
         """
         val = self.data.get(key)
         if val is None:
-            if len(self.data) >= self.maxsize:
-                self.data.pop(next(iter(self.data)))
             val = build(*args)
-            self.data[key] = val
+            self.put(key, val)
         return val
 
     def find(self, key):

@@ -48,8 +48,8 @@ class Connection:
         Whether the source unit steps before this one (Gauss-Seidel).
     lo, hi : float
         The input's declared ``min`` and ``max`` [input unit] (``-inf``,
-        ``inf``: none). A value the master computes rather than takes from
-        the source (an extrapolation, an iterate) stays within them.
+        ``inf``: none). An extrapolated value and an iterate of the implicit
+        coupling stay within them (the algebraic-loop solver's iterates do not).
     """
 
     __slots__ = ("i", "J", "factor", "offset", "earlier", "lo", "hi")

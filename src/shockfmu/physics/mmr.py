@@ -215,28 +215,33 @@ class _RectifierBase(AbsorberBase):
         return msg
 
     def _check_ratings(self, t):
-        p, s, o = self.p, self.s, self.outputs
-        omega, i = o[_OMEGA], abs(o[_I_GEN])
-        emf = p["k_e"] * omega
-        w_rated, v_rated, i_rated = p["omega_rated"], p["V_rated"], p["I_rated"]
-        fast = w_rated > 0.0 and omega > w_rated
-        high_emf = v_rated > 0.0 and emf > v_rated
-        high_i = i_rated > 0.0 and i > i_rated
-        beyond = fast or high_emf or high_i
+        o = self.outputs
+        omega = o[_OMEGA]
+        k_e, w_lim, v_lim, i_lim = self._ratings
+        beyond = omega > w_lim or k_e * omega > v_lim or abs(o[_I_GEN]) > i_lim
+        s = self.s
         if beyond and not s.get("over_rating", False):  # an excursion starts: name it
-            over = []
-            if fast:
-                over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
-                            f"omega_rated = {w_rated:.4g} rad/s")
-            if high_emf:
-                over.append(f"EMF {emf:.4g} V > V_rated = {v_rated:g} V")
-            if high_i:
-                over.append(f"current {i:.4g} A > I_rated = {i_rated:g} A")
-            s["n_over_rating"] = s.get("n_over_rating", 0) + 1
-            self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
-                                 + "; ".join(over) + f" (excursion {s['n_over_rating']})")
+            self._name_excursion(t)
         s["over_rating"] = beyond
         o[_N_OVER_RATING] = float(s.get("n_over_rating", 0))
+
+    def _name_excursion(self, t):
+        """Count the excursion that starts at ``t`` and queue its message (:attr:`warnings`)."""
+        s, o = self.s, self.outputs
+        omega, i = o[_OMEGA], abs(o[_I_GEN])
+        k_e, w_rated, v_rated, i_rated = self._ratings
+        emf = k_e * omega
+        over = []
+        if omega > w_rated:
+            over.append(f"speed {omega:.4g} rad/s ({omega * 30.0 / math.pi:.0f} rpm) > "
+                        f"omega_rated = {w_rated:.4g} rad/s")
+        if emf > v_rated:
+            over.append(f"EMF {emf:.4g} V > V_rated = {v_rated:g} V")
+        if i > i_rated:
+            over.append(f"current {i:.4g} A > I_rated = {i_rated:g} A")
+        s["n_over_rating"] = s.get("n_over_rating", 0) + 1
+        self.warnings.append(f"{self.NAME}: generator beyond its rating at t = {t:.6g} s: "
+                             + "; ".join(over) + f" (excursion {s['n_over_rating']})")
 
     @staticmethod
     def drivetrain(p):
@@ -262,6 +267,10 @@ class _RectifierBase(AbsorberBase):
     def _init_transmission(self):
         p = self.p
         self.warnings = []  # rating messages not yet logged (see _check_ratings)
+        # The ratings as limits of the per-step check: k_e, then the speed, EMF and current
+        # beyond which the generator is over its rating (inf: that rating is not set, <= 0).
+        self._ratings = (p["k_e"],) + tuple(
+            r if r > 0.0 else math.inf for r in (p["omega_rated"], p["V_rated"], p["I_rated"]))
         if p["d_clutch"] > 0.0 and p["K_c"] <= 0.0:
             raise ParameterError(
                 f"d_clutch = {p['d_clutch']:g} m: a clutch dead travel needs an engagement "

@@ -36,6 +36,26 @@ SSD file to a temporary folder): both hosts then pay almost nothing but their
 own overhead and that of the FMI calls, so the ratio compares the hosts; on
 the shipped quarter car both also pay the same physics of the same FMUs.
 
+The table also gives each host's context switches per macro step (voluntary and
+involuntary, from the same ``getrusage``). libcosim hands every unit's step to a
+worker thread and waits for it; on one core that is two switches per unit and
+step (6 on the quarter car), which the master, stepping in its own thread, does
+not pay. Their cost is the machine's (its kernel and hypervisor), not the code's,
+and it moves the ratio from machine to machine.
+
+``--instructions`` counts instead of timing: each host runs under valgrind's
+callgrind to ``T / 5`` and to ``T`` (``--stop-time``, default here 0.25 s), and
+the difference of the two counts of executed instructions ("I refs") over the
+difference of their macro steps is the instructions per macro step, start-up
+and loading left out. The count does not depend on the machine's speed or its
+load, so it compares two versions of the code where wall time cannot. The
+children run with ``PYTHONHASHSEED=0``, so that string hashing is the same in
+every run: two runs on the quarter car then differed by less than 0.01 % for
+the master and 0.1 % for libcosim (without the fixed seed by up to 0.9 %),
+where wall times of one host spread by 10 to 30 % on a shared machine. It does
+not count the time a context switch or a cache miss costs, which wall time
+does. A run takes about 50 times as long as without valgrind.
+
 ``--calls`` runs each host once (pinned, no timing table) with every
 pythonfmu slave of the process instrumented: per unit, the FMI calls that
 reach the slave per macro step (``fmi2SetReal``, ``fmi2GetReal``,
@@ -50,6 +70,7 @@ Run::
 
     python benchmarks/bench_cosim_vs_libcosim.py [SYSTEM.ssd] [--stop-time 10] [--repeat 5]
                                                  [--no-observer] [--ring N] [--calls]
+                                                 [--instructions]
 """
 
 import argparse
@@ -191,13 +212,18 @@ def run_child(args):
 
 
 # ------------------------------------------------------------------ parent
-def timed_child(runner, system, stop_time, extra=()):
-    """Run one pinned child; return its wall [s], CPU [s] and its own report."""
-    cmd = ["taskset", "-c", CORE, sys.executable, os.path.abspath(__file__), str(system),
-           "--stop-time", repr(stop_time), "--child", runner, *extra]
+def timed_child(runner, system, stop_time, extra=(), prefix=(), env=None):
+    """Run one pinned child; return its wall [s], CPU [s], context switches and its own report.
+
+    ``prefix``: a command the child runs under (valgrind for ``--instructions``);
+    its standard error is returned as ``stderr``. ``env``: its environment
+    (default this process's).
+    """
+    cmd = ["taskset", "-c", CORE, *prefix, sys.executable, os.path.abspath(__file__),
+           str(system), "--stop-time", repr(stop_time), "--child", runner, *extra]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     line = next((x for x in proc.stdout.splitlines() if x.startswith("RESULT ")), None)
@@ -207,13 +233,15 @@ def timed_child(runner, system, stop_time, extra=()):
     if report["affinity"] != [int(CORE)]:
         raise RuntimeError(f"{runner} ran on cores {report['affinity']}, not {CORE} alone")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"wall": wall, "cpu": cpu, **report}
+    switches = (after.ru_nvcsw - before.ru_nvcsw) + (after.ru_nivcsw - before.ru_nivcsw)
+    return {"wall": wall, "cpu": cpu, "switches": switches, "stderr": proc.stderr, **report}
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("system", nargs="?", type=Path, default=DEFAULT_SSD, help="SSD file")
-    ap.add_argument("--stop-time", type=float, default=10.0, help="simulated time [s]")
+    ap.add_argument("--stop-time", type=float, default=None,
+                    help="simulated time [s] (default 10; 0.25 with --instructions)")
     ap.add_argument("--repeat", type=int, default=5, help="runs of each host")
     ap.add_argument("--no-observer", action="store_true",
                     help="run libcosim without an observer (it then records nothing)")
@@ -221,8 +249,14 @@ def main(argv=None):
                     help="run a ring of N pass-through units instead of SYSTEM")
     ap.add_argument("--calls", action="store_true",
                     help="one instrumented run per host: FMI calls per step and time in the slaves")
+    ap.add_argument("--instructions", action="store_true",
+                    help="count the instructions per macro step under valgrind instead of timing")
     ap.add_argument("--child", choices=RUNNERS, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.stop_time is None:
+        args.stop_time = 0.25 if args.instructions else 10.0
+    if not args.stop_time > 0.0:
+        ap.error(f"--stop-time {args.stop_time!r}: must be > 0")
     args.system = args.system.resolve()
     if args.child:
         return run_child(args)
@@ -262,6 +296,8 @@ def compare(args):
     ensure_built()  # the system files name ../fmus/<name>.fmu of the registry
     if args.calls:
         return print_calls(args)
+    if args.instructions:
+        return print_instructions(args)
     runs = {r: [] for r in RUNNERS}
     for _ in range(args.repeat):
         for r in RUNNERS:
@@ -278,17 +314,63 @@ def compare(args):
     print(f"{args.system.name}: {args.stop_time:g} s, {n} macro steps, "
           f"each run a process pinned to core {CORE}, medians of {args.repeat}")
     print(f"  {'host':<22} {'wall [s]':>9} {'CPU [s]':>9} {'sim [s]':>9} {'per step [us]':>14}"
-          f" {'wall ratio':>11} {'CPU ratio':>10} {'step ratio':>11}")
+          f" {'wall ratio':>11} {'CPU ratio':>10} {'step ratio':>11} {'switches/step':>14}")
     base = {k: med("libcosim", k) for k in ("wall", "cpu", "sim")}
     for r in RUNNERS:
-        label = f"master ({r})" if r not in ("libcosim", "as-libcosim") else \
-            "master (jacobi, no ft)" if r == "as-libcosim" else (
-            "libcosim (no observer)" if args.no_observer else "libcosim (fixed step)")
+        label = _label(r, args.no_observer)
         wall, cpu, sim = med(r, "wall"), med(r, "cpu"), med(r, "sim")
         print(f"  {label:<22} {wall:9.3f} {cpu:9.3f} {sim:9.3f} {1e6 * sim / n:14.1f}"
               f" {wall / base['wall']:11.2f} {cpu / base['cpu']:10.2f}"
-              f" {sim / base['sim']:11.2f}")
+              f" {sim / base['sim']:11.2f} {med(r, 'switches') / n:14.2f}")
     print("  ratios: master / libcosim (< 1: the master is faster)")
+    return 0
+
+
+def _label(runner, no_observer=False):
+    if runner == "libcosim":
+        return "libcosim (no observer)" if no_observer else "libcosim (fixed step)"
+    return "master (jacobi, no ft)" if runner == "as-libcosim" else f"master ({runner})"
+
+
+def instructions(stderr):
+    """The executed instructions that callgrind reports on ``stderr`` ("I refs")."""
+    for line in stderr.splitlines():
+        _, sep, count = line.partition("I   refs:")
+        if sep:
+            return int(count.strip().replace(",", ""))
+    raise RuntimeError(f"no instruction count from valgrind:\n{stderr[-2000:]}")
+
+
+def print_instructions(args):
+    """Instructions per macro step of each host under callgrind (two runs, start-up removed)."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        raise SystemExit("--instructions needs valgrind (its callgrind tool) on the PATH")
+    import tempfile
+
+    short = args.stop_time / 5.0
+    with tempfile.TemporaryDirectory(prefix="shockfmu-callgrind-") as tmp:
+        prefix = [valgrind, "--tool=callgrind", f"--callgrind-out-file={tmp}/callgrind.%p"]
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        per_step = {}
+        for r in RUNNERS:
+            extra = ["--no-observer"] if args.no_observer and r == "libcosim" else []
+            runs = [timed_child(r, args.system, T, extra, prefix, env)
+                    for T in (short, args.stop_time)]
+            steps = runs[1]["steps"] - runs[0]["steps"]
+            if steps <= 0:
+                raise RuntimeError(f"{r}: {runs[1]['steps']} steps to {args.stop_time:g} s, "
+                                   f"{runs[0]['steps']} to {short:g} s: choose a longer run")
+            per_step[r] = (instructions(runs[1]["stderr"])
+                           - instructions(runs[0]["stderr"])) / steps
+    print(f"{args.system.name}: instructions per macro step under callgrind, from the runs to "
+          f"{short:g} s and {args.stop_time:g} s")
+    print(f"  {'host':<22} {'instructions/step':>18} {'ratio':>7}")
+    for r in RUNNERS:
+        print(f"  {_label(r, args.no_observer):<22} {per_step[r]:18,.0f}"
+              f" {per_step[r] / per_step['libcosim']:7.2f}")
+    print("  ratios: master / libcosim (instructions only: a context switch or a cache miss "
+          "costs time they do not count)")
     return 0
 
 
@@ -300,8 +382,7 @@ def print_calls(args):
         extra = ["--calls"] + (["--no-observer"] if args.no_observer and r == "libcosim" else [])
         rep = timed_child(r, args.system, args.stop_time, extra)
         n = rep["steps"]
-        label = {"libcosim": "libcosim", "as-libcosim": "master (jacobi, no ft)"}.get(
-            r, f"master ({r})")
+        label = _label(r, args.no_observer)
         print(f"  {label}: {1e6 * rep['sim'] / n:.1f} us per step (sim), CPU {rep['cpu']:.2f} s")
         shared = 0.0
         for unit, what, calls, nvr, sec in rep["calls"]:

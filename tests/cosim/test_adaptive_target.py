@@ -91,6 +91,19 @@ car's E_harvested 1.1e-2 to 2.0e-2). A causal controller cannot shrink the step 
 clutch engages, so its steps change from one to the next, and the coupling pays for
 every change: fixed-step Gauss-Seidel over random steps of 0.05 to 0.15 ms leaves the
 rack-pinion's E_mech 2.4e-3 off, against 1.3e-3 at a uniform 0.1 ms.
+
+A schedule planned by a coarse pilot run instead of the reference (the same probe and
+``c``, from a fixed Gauss-Seidel run of 1 or 0.5 ms over the whole interval; the pilot's
+steps counted, 96 % of the fixed run's steps in all) meets the target on three systems
+at any one setting, four over the settings tried. Pilot 1 ms (250 steps) and 2150
+planned: mmr 7.9e-4, 2.2e-4, 3.8e-3; ball screw 1.1e-3, 1.5e-3, 7.4e-3; full car (100 +
+860) 3.6e-3, 3.7e-3, 5.8e-3; it misses on the semi-active car (E_harvested 1.5e-2), the
+viscous car (E_mech 9.7e-4 against 8.0e-4) and the rack-pinion (2.0e-3, 1.4e-3, 2.4e-3).
+Pilot 0.5 ms averaged over 2 ms: the semi-active car meets it (2.6e-3, 2.5e-4, 6.8e-3),
+the full car does not (travel 1.4e-2), the viscous car still misses (E_mech 8.5e-4).
+Fixed Gauss-Seidel with ``extrapolation=1`` is worse on the rack-pinion too (E_mech
+2.8e-3, E_harvested 1.7e-3, travel 9.4e-3 against 1.3e-3, 7.0e-4, 2.6e-3 with the
+zero-order hold), so neither a schedule nor a higher-order hold gets it to the target.
 """
 
 from pathlib import Path

@@ -301,7 +301,7 @@ def compare(args):
     runs = {r: [] for r in RUNNERS}
     for _ in range(args.repeat):
         for r in RUNNERS:
-            extra = ["--no-observer"] if args.no_observer and r == "libcosim" else []
+            extra = _child_flags(r, args.no_observer)
             runs[r].append(timed_child(r, args.system, args.stop_time, extra))
     steps = {r: runs[r][0]["steps"] for r in RUNNERS}
     if len(set(steps.values())) != 1:
@@ -326,7 +326,13 @@ def compare(args):
     return 0
 
 
+def _child_flags(runner, no_observer):
+    """The child's own options: ``--no-observer`` for libcosim when asked (none for the master)."""
+    return ["--no-observer"] if no_observer and runner == "libcosim" else []
+
+
 def _label(runner, no_observer=False):
+    """The host's name in the tables."""
     if runner == "libcosim":
         return "libcosim (no observer)" if no_observer else "libcosim (fixed step)"
     return "master (jacobi, no ft)" if runner == "as-libcosim" else f"master ({runner})"
@@ -354,7 +360,7 @@ def print_instructions(args):
         env = dict(os.environ, PYTHONHASHSEED="0")
         per_step = {}
         for r in RUNNERS:
-            extra = ["--no-observer"] if args.no_observer and r == "libcosim" else []
+            extra = _child_flags(r, args.no_observer)
             runs = [timed_child(r, args.system, T, extra, prefix, env)
                     for T in (short, args.stop_time)]
             steps = runs[1]["steps"] - runs[0]["steps"]
@@ -379,7 +385,7 @@ def print_calls(args):
     print(f"{args.system.name}: {args.stop_time:g} s, one instrumented run per host, pinned to "
           f"core {CORE}; per macro step: calls, value references per call, time [us]")
     for r in RUNNERS:
-        extra = ["--calls"] + (["--no-observer"] if args.no_observer and r == "libcosim" else [])
+        extra = ["--calls"] + _child_flags(r, args.no_observer)
         rep = timed_child(r, args.system, args.stop_time, extra)
         n = rep["steps"]
         label = _label(r, args.no_observer)

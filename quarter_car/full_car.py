@@ -186,7 +186,8 @@ class FullCar(PortedUnit):
     ) + tuple(
         var for c in CORNERS for var in (
             Var(f"z_r_{c}", "m", f"Road height under the {c} tire", 0.0),
-            Var(f"dz_r_{c}", "m/s", f"Rate of the road height under the {c} tire", 0.0),
+            Var(f"dz_r_{c}", "m/s", f"Rate of the road height under the {c} tire", 0.0,
+                derivative_of=f"z_r_{c}"),
         )
     )
     OUTPUTS = (

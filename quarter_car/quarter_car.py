@@ -25,7 +25,9 @@ Integration
 ``F`` and ``dz_r`` are held over a communication step (zero-order hold);
 the road height is extrapolated linearly from the value at the start of the
 step, ``z_r + dz_r tau``, which is exact for the piecewise-linear profiles of
-:mod:`quarter_car.road`. In contact and in the air the system is linear, so
+:mod:`quarter_car.road`. The modelDescription says so: ``dz_r`` carries FMI's
+``derivative`` attribute naming ``z_r`` (a master that reads it holds ``z_r``
+at its value at the start of the step and ``dz_r`` at its mean over it). In contact and in the air the system is linear, so
 each step is the exact matrix exponential of the augmented system; lift-off
 and touch-down are located inside the step (:mod:`quarter_car.switched`).
 
@@ -142,7 +144,8 @@ class QuarterCar(PortedUnit):
     )
     INPUTS = (
         Var("z_r", "m", "Road height under the tire", 0.0),
-        Var("dz_r", "m/s", "Rate of the road height under the tire", 0.0),
+        Var("dz_r", "m/s", "Rate of the road height under the tire", 0.0,
+            derivative_of="z_r"),
         Var("F", "N", "Absorber force: down on the body, up on the wheel when positive", 0.0),
     )
     OUTPUTS = (

@@ -97,7 +97,7 @@
     </ScalarVariable>
     <!-- 11 -->
     <ScalarVariable name="dz_r" valueReference="10" description="Rate of the road height under the tire" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" start="0.0" derivative="10"/>
     </ScalarVariable>
     <!-- 12 -->
     <ScalarVariable name="F" valueReference="11" description="Absorber force: down on the body, up on the wheel when positive" causality="input" variability="continuous">

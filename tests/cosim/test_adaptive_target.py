@@ -16,8 +16,27 @@ against fixed 9.3e-3 by that measure, 6.8e-3 against 7.5e-3 at the end). "Fewer 
 accepted steps, as the target says; each accepted adaptive step costs three macro
 steps (one of H and two of H/2), reported in the failure messages too.
 
-Measured (default tol 1e-3): no shipped vehicle system holds it; each is a strict
+Measured (default options, tol 1e-3): no shipped vehicle system holds it; each is a strict
 expected failure with its numbers, so the test fails as soon as one of them holds.
+
+The numbers in ``CASES`` are measured with the car's road held at its value at the start
+of the step in every scheme (``test_source_order.py``: the car declares ``dz_r`` the
+derivative of ``z_r``). Before, the adaptive scheme, which steps sources first, handed
+the car the road at the end of the step, a whole step ahead. That change cut E_mech
+and travel on every system but the rack-pinion's E_mech (6.4e-3 -> 9.6e-3); the
+E_harvested of the clutch variants rose a little (mmr 1.5e-2 -> 1.7e-2, ball screw
+1.6e-2 -> 2.4e-2). What misses now: E_harvested of the three systems with a clutch
+(mmr, ball screw, full car), the semi-active car's travel, and every error of the
+rack-pinion and the viscous car. At tol 1e-4 the full car reaches the accuracy (E_mech
+1.8e-3, E_harvested 5.2e-3, travel 4.3e-3) with more steps (1290 against 1000); the
+mmr's E_harvested (8.1e-3 with 1842 steps), the ball screw's (1.1e-2, 1996), the
+semi-active car's (1.6e-2, 1782) and the rack-pinion's E_mech (2.3e-3 with 3110 steps)
+still miss. With ``extrapolation=2`` at tol 1e-4 the viscous car meets the target
+(E_mech 2.5e-4, travel 5.0e-4 with 298 accepted steps: the last case, which must
+pass); the other five do worse with extrapolated forces at every tol from 1e-3 to 1e-4
+(mmr travel 2.2e-2 to 2.6e-1, rack-pinion 1.1e-2 to 2.6e-2), and the semi-active car
+fails at 1e-4 (error estimate 2e3 at the smallest step, t = 8.9 ms). The paragraphs
+below were measured before, with the road a step ahead in the adaptive runs.
 
 Since the fixed-step Gauss-Seidel order steps the road after the vehicle
 (``tests/cosim/test_source_order.py``) the fixed runs no longer carry the road one
@@ -152,10 +171,10 @@ def _errors(r, ref):
     return out
 
 
-def _measure(name, stop_time):
+def _measure(name, stop_time, options):
     ref = _run(name, "gauss-seidel", 1.25e-5, stop_time)
     fixed = _run(name, "gauss-seidel", 1e-4, stop_time)
-    adaptive = _run(name, "adaptive", 1e-3, stop_time)
+    adaptive = _run(name, "adaptive", 1e-3, stop_time, **options)
     return _errors(fixed, ref), _errors(adaptive, ref), fixed, adaptive
 
 
@@ -164,29 +183,34 @@ def _xfail(why):
 
 
 CASES = [  # measured errors: adaptive (tol 1e-3) against fixed 0.1 ms
-    pytest.param("quarter_car_ball_screw_mmr", 0.25, id="ball_screw_mmr", marks=_xfail(
-        "E_harvested 1.6e-2 against 8.7e-3 (E_mech 2.2e-3 against 7.7e-3, travel 1.4e-2 "
-        "against 1.6e-2), 753 accepted steps against 2500")),
-    pytest.param("quarter_car_mmr", 0.25, id="mmr", marks=_xfail(
-        "E_harvested 1.5e-2 against 5.1e-3, travel 1.7e-2 against 1.6e-2 (E_mech 2.4e-3 "
-        "against 3.9e-3), 722 accepted steps against 2500")),
-    pytest.param("quarter_car_rack_pinion", 0.25, id="rack_pinion", marks=_xfail(
-        "E_mech 6.4e-3 against 1.3e-3, E_harvested 3.0e-3 against 7.0e-4, travel 1.4e-2 "
-        "against 2.6e-3")),
-    pytest.param("quarter_car_semiactive", 0.25, id="semiactive", marks=_xfail(
-        "E_mech 5.6e-3 against 4.4e-3, E_harvested 2.4e-2 against 1.1e-3, travel 5.4e-2 "
-        "against 1.3e-2")),
-    pytest.param("quarter_car_viscous", 0.25, id="viscous", marks=_xfail(
-        "E_mech 2.8e-3 against 8.0e-4, travel 1.2e-2 against 1.2e-3")),
-    pytest.param("full_car_mmr", 0.1, id="full_car_mmr", marks=_xfail(
-        "E_harvested 9.3e-3 against 5.6e-3, travel 1.1e-2 against 8.0e-3 (E_mech 5.6e-3 "
-        "against 5.9e-3), 519 accepted steps against 1000")),
+    pytest.param("quarter_car_ball_screw_mmr", 0.25, {}, id="ball_screw_mmr", marks=_xfail(
+        "E_harvested 2.4e-2 against 8.7e-3 (E_mech 9.5e-4 against 7.7e-3, travel 1.1e-2 "
+        "against 1.6e-2), 695 accepted steps against 2500")),
+    pytest.param("quarter_car_mmr", 0.25, {}, id="mmr", marks=_xfail(
+        "E_harvested 1.7e-2 against 5.1e-3 (E_mech 1.7e-3 against 3.9e-3, travel 1.1e-2 "
+        "against 1.6e-2), 636 accepted steps against 2500")),
+    pytest.param("quarter_car_rack_pinion", 0.25, {}, id="rack_pinion", marks=_xfail(
+        "E_mech 9.6e-3 against 1.3e-3, E_harvested 3.2e-3 against 7.0e-4, travel 1.1e-2 "
+        "against 2.6e-3, 596 accepted steps against 2500")),
+    pytest.param("quarter_car_semiactive", 0.25, {}, id="semiactive", marks=_xfail(
+        "travel 2.5e-2 against 1.3e-2 (E_mech 1.9e-3 against 4.4e-3, E_harvested 3.2e-4 "
+        "against 1.1e-3), 650 accepted steps against 2500")),
+    pytest.param("quarter_car_viscous", 0.25, {}, id="viscous", marks=_xfail(
+        "E_mech 1.5e-3 against 8.0e-4, travel 7.7e-3 against 1.2e-3, 461 accepted steps "
+        "against 2500")),
+    pytest.param("full_car_mmr", 0.1, {}, id="full_car_mmr", marks=_xfail(
+        "E_harvested 1.1e-2 against 5.6e-3 (E_mech 3.1e-3 against 5.9e-3, travel 5.6e-3 "
+        "against 8.0e-3), 491 accepted steps against 1000")),
+    # Measured: E_mech 2.5e-4 against 8.0e-4, travel 5.0e-4 against 1.2e-3, 298 accepted
+    # steps against 2500 (with the road a step ahead it missed).
+    pytest.param("quarter_car_viscous", 0.25, {"extrapolation": 2, "tol": 1e-4},
+                 id="viscous_extrapolated"),
 ]
 
 
-@pytest.mark.parametrize("name, stop_time", CASES)
-def test_adaptive_reaches_fixed_accuracy_with_fewer_steps(name, stop_time):
-    fixed, adaptive, rf, ra = _measure(name, stop_time)
+@pytest.mark.parametrize("name, stop_time, options", CASES)
+def test_adaptive_reaches_fixed_accuracy_with_fewer_steps(name, stop_time, options):
+    fixed, adaptive, rf, ra = _measure(name, stop_time, options)
     text = (f"fixed 0.1 ms {fixed}, {rf.accepted_steps} steps; adaptive {adaptive}, "
             f"{ra.accepted_steps} accepted / {ra.rejected_steps} rejected "
             f"({3 * (ra.accepted_steps + ra.rejected_steps)} macro steps)")

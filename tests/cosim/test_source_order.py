@@ -12,13 +12,18 @@ Measured on the shipped ``quarter_car_viscous`` system (ISO class C road,
 0.25 s, travel error against a 6.25 us run, largest over the run): 4.8e-3 at
 0.1 ms with the road stepped first, 1.2e-3 with the road stepped last.
 
-Not fixed: with extrapolated inputs (``extrapolation`` 1 or 2) the car gets the
-road's mean over the step, half a step ahead of its start, in either order, so
-the travel error stays first order (1.8e-3 at 0.1 ms, 8.6e-4 at 50 us). A master
-modified to hold the road at its start value while extrapolating the force
-measured 1.1e-4, 2.9e-5 and 7.4e-6 at 0.2, 0.1 and 0.05 ms (second order); the
-bench rigs' absorbers, which hold their velocity input, want the mean instead,
-and FMI 2.0 has no attribute by which a unit says which it wants.
+The same holds whatever the scheme holds an input at. The car declares its
+``dz_r`` the derivative of its ``z_r`` (FMI's ``derivative`` attribute), and the
+master then holds ``z_r`` at the road's value at the start of the step and
+``dz_r`` at its mean over the step (``shockfmu.cosim.plan``, "Ramped inputs").
+Before, the car got the road's mean over the step with extrapolated inputs
+(half a step ahead), its value at the end of the step under the implicit
+coupling and under the adaptive scheme, which steps sources first (a whole
+step ahead): first order, travel errors 1.7e-2, 8.6e-3, 4.3e-3 at 1, 0.5 and
+0.25 ms with ``extrapolation`` 1 or 2 (Jacobi too) and under the adaptive
+scheme held at one step, 3.4e-2, 1.7e-2, 8.6e-3 under the implicit coupling.
+Now all are second order: 8.2e-5, 2.1e-5, 5.1e-6 (the adaptive scheme's
+accepted halves: 2.1e-5, 5.1e-6, 1.3e-6).
 
 The truth here is the linear quarter car's own exact solution under a sine road
 without an absorber: a matrix exponential of the augmented system (road as two
@@ -69,6 +74,11 @@ def _exact(t):
     return np.array([(expm(M * ti) @ y0)[:2] @ [1.0, -1.0] for ti in t])
 
 
+def _travel_error(r):
+    x = r["car.x"]
+    return np.max(np.abs(x - _exact(r.time))) / np.max(np.abs(x))
+
+
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_road_fed_car_is_second_order(fmus, algorithm):
     errors = []
@@ -88,3 +98,41 @@ def test_road_fed_car_is_second_order(fmus, algorithm):
 def test_sources_step_last_in_the_gauss_seidel_order(fmus):
     r = Master(_system(fmus), "gauss-seidel", step=1e-3).run(0.01, progress=False)
     assert r.order == ["car", "road"]
+
+
+SCHEMES = {
+    "gauss-seidel-extrapolation-1": dict(algorithm="gauss-seidel", extrapolation=1),
+    "gauss-seidel-extrapolation-2": dict(algorithm="gauss-seidel", extrapolation=2),
+    "jacobi-extrapolation-1": dict(algorithm="jacobi", extrapolation=1),
+    "implicit": dict(algorithm="gauss-seidel", coupling="implicit"),
+    # Every step accepted and held at h: Gauss-Seidel over h/2 with the road stepped first.
+    "adaptive-held-step": dict(algorithm="adaptive", tol=1e9),
+}
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_the_road_is_held_at_its_start_in_every_scheme(fmus, scheme):
+    options = SCHEMES[scheme]
+    errors = []
+    for h in (1e-3, 5e-4):
+        held = dict(min_step=h, max_step=h) if options["algorithm"] == "adaptive" else {}
+        r = Master(_system(fmus), step=h, **options, **held).run(T_END, progress=False)
+        errors.append(_travel_error(r))
+    # As above: second order (ratio 4.0 measured for every scheme; first order, ratio 2.0,
+    # and 1.7e-2 or 3.4e-2 at 1 ms while the road was held at its mean or its end value).
+    assert errors[0] / errors[1] > 3.5, errors
+    assert errors[0] < 1e-3, errors
+
+
+def test_ramped_pair_is_compiled_from_the_derivative_attribute(fmus):
+    from shockfmu.cosim.graph import DependencyGraph
+    from shockfmu.cosim.plan import RAMPED, RATE
+
+    graph = DependencyGraph(_system(fmus))
+    assert graph.interfaces["car"].rates == {"dz_r": "z_r"}
+    assert graph.interfaces["road"].rates == {}
+    m = Master(_system(fmus), "adaptive", step=1e-3)
+    m.run(2e-3, progress=False)
+    car = m._plan.by_name["car"]
+    assert {car.in_names[c.i]: c.ramp for c in car.conns} == {"z_r": RAMPED, "dz_r": RATE}
+    assert len(car.ramp_earlier) == 2  # the adaptive scheme steps the road first

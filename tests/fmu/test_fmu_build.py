@@ -153,6 +153,32 @@ def test_declaration_problems_are_all_listed():
     assert len(problems) == 5
 
 
+def test_rate_declarations_are_checked_and_written_as_the_derivative_attribute(fmus):
+    from shockfmu.physics.unit import Var
+
+    class Rates:
+        NAME, DESCRIPTION = "rates", "a unit that ramps inputs"
+        PARAMETERS = ()
+        INPUTS = (Var("z", "m", "a height"),
+                  Var("dz", "N", "a rate in the wrong unit", derivative_of="z"),
+                  Var("w", "m/s", "the rate of a missing input", derivative_of="q"),
+                  Var("s", "m/s", "its own rate", derivative_of="s"))
+        OUTPUTS = (Var("y", "m", "an output", derivative_of="z"),)
+
+    problems = "\n".join(modeldescription.check_declaration(Rates))
+    assert "Rates.dz: unit 'N' is not that of 'z' ('m') per second" in problems
+    assert "Rates.w: derivative_of names 'q', which is not a Real input" in problems
+    assert "Rates.s: derivative_of names the variable itself" in problems
+    assert "Rates.y: derivative_of is declared for inputs only, this is an output" in problems
+    # The quarter car's road rate, as FMI writes it: the 1-based index of z_r.
+    variables = list(_md(fmus["quarter_car"]).find("ModelVariables"))
+    index = {sv.get("name"): k + 1 for k, sv in enumerate(variables)}
+    rate = variables[index["dz_r"] - 1].find("Real")
+    assert rate.get("derivative") == str(index["z_r"])
+    assert [sv.get("name") for sv in variables if sv.find("Real") is not None
+            and sv.find("Real").get("derivative")] == ["dz_r"]
+
+
 # ------------------------------------------------------------- staleness
 def test_build_all_skips_fmus_that_are_up_to_date(tmp_path):
     seen = []

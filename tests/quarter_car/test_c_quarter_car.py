@@ -70,6 +70,8 @@ def test_model_description_declares_the_python_unit(md):
         assert sv.type == "Real"
         if causality != "output":
             assert float(sv.start) == var.start
+        rate_of = sv.derivative.name if sv.derivative is not None else None
+        assert rate_of == var.derivative_of, sv.name  # dz_r: the rate of z_r
     units = {u.name: u.baseUnit for u in md.unitDefinitions}
     for name, exponents in UNITS.items():
         if name in units:

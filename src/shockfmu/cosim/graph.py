@@ -74,6 +74,10 @@ class UnitInterface:
     ranges : dict
         Input name -> ``(min, max)`` declared [input unit]; ``-inf``, ``inf``
         where the modelDescription declares none.
+    rates : dict
+        Input name -> the input it is declared the derivative of (FMI's
+        ``derivative`` attribute on an input): the unit ramps that input over
+        a step from its value at the start, ``value + rate tau``.
     """
 
     name: str
@@ -87,6 +91,7 @@ class UnitInterface:
     can_get_set_state: bool = False
     can_handle_variable_step: bool = True
     ranges: dict = field(default_factory=dict)
+    rates: dict = field(default_factory=dict)
 
     def unit_of(self, variable):
         """Declared unit symbol of ``variable`` (``None`` when it has none).
@@ -163,6 +168,9 @@ def read_interface(component):
             iface.inputs.append(v.name)
             iface.ranges[v.name] = (_bound(component, v, "min", -math.inf),
                                     _bound(component, v, "max", math.inf))
+            of = getattr(v, "derivative", None)
+            if of is not None and of.causality == "input" and of is not v:
+                iface.rates[v.name] = of.name
         elif v.causality == "output":
             iface.outputs.append(v.name)
     declared = {}
@@ -319,7 +327,8 @@ class DependencyGraph:
         step (the default); ``False`` steps them first, so that the units
         they feed hold their values at the end of the step (the adaptive
         scheme: its step doubling then sees a source's change anywhere in
-        the step).
+        the step), except a ramped pair (:data:`shockfmu.cosim.plan.RAMPED`),
+        which the schemes hold at its start in either order.
 
     Attributes
     ----------
@@ -483,8 +492,9 @@ class DependencyGraph:
         # step, which is what FMI 2.0 means by an input set before fmi2DoStep(t, h)
         # and what a unit that extrapolates an input with its rate (the quarter car's
         # road, z_r + dz_r tau) needs; a source's value at the end of the step ran
-        # such a unit one step ahead (tests/cosim/test_source_order.py). With
-        # sources_last False, first. Otherwise the order of declaration.
+        # such a unit one step ahead (tests/cosim/test_source_order.py; a unit that
+        # declares the rate, as the quarter car does, is held at the start in any
+        # order). With sources_last False, first. Otherwise the order of declaration.
         fed = {c.end_element for c in self.system.connections}
         late = 1 if self.sources_last else -1
         key = [(late if not any(n in fed for n in comp) else 0, min(rank[n] for n in comp))

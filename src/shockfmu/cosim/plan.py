@@ -11,6 +11,19 @@ Symbols
 -------
 y_J : output ``J`` of the buffer ``big``;  u_i = factor y_J + offset : input ``i``
 t : time [s];  h : communication step [s]
+
+Ramped inputs
+-------------
+An input that a unit declares the derivative of another (FMI's ``derivative``
+attribute on an input, :attr:`~shockfmu.cosim.graph.UnitInterface.rates`)
+tells the master that the unit ramps the other one over a step from its value
+at the start, ``value + rate tau`` (the quarter car's road).  Holding that
+value at its mean over the step, or at a source's value at the end of the
+step, would run the unit half a step or a whole step ahead; so when both are
+connected the value is held at the source's value at the start of the step
+(:data:`RAMPED`) and the rate at its mean over the step (:data:`RATE`: with
+only the two end values known, their mean).  A pair whose connections run
+inside an algebraic loop takes the loop solver's values like any other input.
 """
 
 from __future__ import annotations
@@ -23,12 +36,18 @@ import numpy as np
 from shockfmu.cosim.newton import max_abs, solve_fixed_point
 from shockfmu.errors import CouplingError
 
-__all__ = ["Connection", "Loop", "Plan", "Unit", "compile_plan"]
+__all__ = ["Connection", "Loop", "PLAIN", "Plan", "RAMPED", "RATE", "Unit", "compile_plan"]
 
 WARNING = 1
 """Largest FMI status a call may return without failing (fmi2Warning)."""
 DISCARD = 2
 """fmi2Discard: the unit refused the step, a smaller one may do."""
+PLAIN = 0
+"""A held input: its value over the step is the scheme's (current, extrapolated, iterated)."""
+RAMPED = 1
+"""An input the unit ramps by a rate input over a step: held at its value at the start."""
+RATE = 2
+"""The rate of a :data:`RAMPED` input: held at its mean over the step."""
 
 
 class Connection:
@@ -50,11 +69,15 @@ class Connection:
         The input's declared ``min`` and ``max`` [input unit] (``-inf``,
         ``inf``: none). An extrapolated value and an iterate of the implicit
         coupling stay within them (the algebraic-loop solver's iterates do not).
+    ramp : int
+        :data:`PLAIN`, :data:`RAMPED` or :data:`RATE` (see "Ramped inputs"
+        in the module docstring).
     """
 
-    __slots__ = ("i", "J", "factor", "offset", "earlier", "lo", "hi")
+    __slots__ = ("i", "J", "factor", "offset", "earlier", "lo", "hi", "ramp")
 
-    def __init__(self, i, J, factor, offset, earlier=False, lo=-math.inf, hi=math.inf):
+    def __init__(self, i, J, factor, offset, earlier=False, lo=-math.inf, hi=math.inf,
+                 ramp=PLAIN):
         self.i = i
         self.J = J
         self.factor = float(factor)
@@ -62,6 +85,7 @@ class Connection:
         self.earlier = bool(earlier)
         self.lo = float(lo)
         self.hi = float(hi)
+        self.ramp = int(ramp)
 
     def apply(self, y):
         """The input value for the source value ``y``: ``factor * y + offset``.
@@ -77,6 +101,25 @@ class Connection:
             Input value [input unit].
         """
         return y * self.factor + self.offset
+
+    def start_value(self, y0, y):
+        """The input value of a ramped pair from the source's values at the step's start and now.
+
+        Parameters
+        ----------
+        y0 : float
+            Source output at the start of the step [source unit].
+        y : float
+            Source output now (at the end of the step when the source has
+            stepped) [source unit].
+
+        Returns
+        -------
+        float
+            :data:`RAMPED`: ``y0``; :data:`RATE`: the mean of ``y0`` and ``y``;
+            converted to the input's unit [input unit].
+        """
+        return self.apply(y0 if self.ramp == RAMPED else 0.5 * (y0 + y))
 
 
 class Unit:
@@ -124,6 +167,8 @@ class Unit:
         self.conns = []  # every Connection into this unit
         self.ft_conns = []  # ... into inputs that an output depends on directly
         self.ft_earlier = []  # ... of those, whose source steps before this unit
+        self.ramp_earlier = []  # ramped pairs (RAMPED, RATE) whose source steps before it
+        self.plain = self.conns  # the rest (all of them when there is no such pair)
         self.keep = False  # the ledger reads the inputs and outputs of the last step
         self.step_in = None
         self.step_out = None
@@ -224,6 +269,12 @@ class Plan:
         extrapolated inputs).
     stats : dict
         Loop-solving counters (``Result.loop_stats``).
+    ramp_sources : list of int
+        Buffer positions of the sources of every ramped pair (see "Ramped
+        inputs" in the module docstring).
+    start : dict
+        Their values at the start of the step: buffer position -> value
+        (set by :meth:`mark_start`).
     """
 
     def __init__(self, loop_tol, loop_max_iter):
@@ -231,6 +282,8 @@ class Plan:
         self.loop_max_iter = loop_max_iter
         self.noset = 1
         self.history, self.history_t = [], []
+        self.ramp_sources = []
+        self.start = {}
         self.ledger = None
         self.stats = {"solves": 0, "fixed_point_iterations": 0, "newton_iterations": 0,
                       "jacobians": 0, "evaluations": 0}
@@ -443,6 +496,11 @@ class Plan:
             self.history = [self.big[:]] + self.history[:2]
             self.history_t = [t] + self.history_t[:2]
 
+    def mark_start(self):
+        """Keep the ramped pairs' source values at the start of a step (:attr:`start`)."""
+        big = self.big
+        self.start = {J: big[J] for J in self.ramp_sources}
+
     # ------------------------------------------------------ state (rollback)
     def save(self, t):
         """Every unit's FMU state, the buffer, the history and the ledger.
@@ -580,8 +638,16 @@ def compile_plan(system, graph, pool, t0, t_end, *, algorithm, consistent_output
                 u.ft_conns.append(conn)
                 if earlier:
                     u.ft_earlier.append(conn)
+        by_input = {u.in_names[conn.i]: conn for conn in u.conns}
+        for rate, value in ifaces[name].rates.items():
+            if rate in by_input and value in by_input:  # both fed: the unit ramps the value
+                by_input[value].ramp, by_input[rate].ramp = RAMPED, RATE
+        u.ramp_earlier = [conn for conn in u.conns if conn.ramp and conn.earlier]
+        if u.ramp_earlier:
+            u.plain = [conn for conn in u.conns if not (conn.ramp and conn.earlier)]
     plan.units = [units[n] for n in graph.order]
     plan.by_name = units
+    plan.ramp_sources = sorted({conn.J for u in plan.units for conn in u.conns if conn.ramp})
     plan.blocks = []
     plan.loops = []
     for blk in graph.blocks:

@@ -16,6 +16,9 @@ What is written (FMI 2.0, section 2.2):
   ``start`` (no ``initial``, as the standard requires for inputs); outputs:
   ``causality="output" variability="continuous" initial="calculated"`` without
   ``start``; ``unit``, ``min`` and ``max`` (where declared) on every Real;
+  ``derivative`` on an input that is the rate of another input
+  (:attr:`shockfmu.physics.unit.Var.derivative_of`: the unit ramps that input
+  by this one over a step);
 * ``ModelStructure/Outputs``: every output, ``dependencies`` = the inputs of
   its ``depends_on`` (``""`` when it depends on no input);
 * ``ModelStructure/InitialUnknowns``: every output (all have
@@ -72,6 +75,7 @@ def check_declaration(unit, units=UNITS):
     rows = layout(unit)
     seen = set()
     inputs = {r.name for r in rows if r.kind == "input"}
+    by_name = {r.name: r for r in rows}
     for r in rows:
         where = f"{unit.__name__}.{r.name}"
         if r.name in seen:
@@ -99,6 +103,8 @@ def check_declaration(unit, units=UNITS):
         for dep in r.depends_on:
             if dep not in inputs:
                 problems.append(f"{where}: depends_on names {dep!r}, which is not an input")
+        if r.derivative_of is not None:
+            problems += _rate_problems(where, r, by_name.get(r.derivative_of), units)
     for entry in getattr(unit, "INTEGER_PARAMETERS", ()):
         if isinstance(entry, str) and entry not in {p.name for p in unit.PARAMETERS}:
             problems.append(f"{unit.__name__}.INTEGER_PARAMETERS names {entry!r}, which is not "
@@ -107,6 +113,25 @@ def check_declaration(unit, units=UNITS):
         problems.append(f"{unit.__name__}: outputs declare depends_on (feed-through) but the "
                         "unit has no evaluate() to compute them from new inputs")
     return problems
+
+
+def _rate_problems(where, rate, value, units):
+    """What is wrong with ``rate`` declared as the rate of the variable ``value``."""
+    if rate.kind != "input":
+        return [f"{where}: derivative_of is declared for inputs only, this is an {rate.kind}"]
+    if value is None or value.kind != "input" or value.type != "Real":
+        return [f"{where}: derivative_of names {rate.derivative_of!r}, which is not a Real "
+                "input"]
+    if value is rate:
+        return [f"{where}: derivative_of names the variable itself"]
+    if rate.unit in units and value.unit in units:
+        expect = dict(units[value.unit])
+        expect["s"] = expect.get("s", 0) - 1
+        got = units[rate.unit]
+        if any(expect.get(b, 0) != got.get(b, 0) for b in _BASE_UNITS):
+            return [f"{where}: unit {rate.unit!r} is not that of {value.name!r} "
+                    f"({value.unit!r}) per second"]
+    return []
 
 
 def _unit_definitions(symbols, units):
@@ -118,7 +143,7 @@ def _unit_definitions(symbols, units):
     return node
 
 
-def _scalar_variable(r):
+def _scalar_variable(r, index):
     attrib = {"name": r.name, "valueReference": str(r.vr), "description": r.description}
     if r.kind == "parameter":
         attrib.update(causality="parameter", variability="fixed", initial="exact")
@@ -143,6 +168,8 @@ def _scalar_variable(r):
         if bound is not None:
             typed[label] = (_num(bound, f"{what}.{label}") if r.type == "Real"
                             else str(int(bound)))
+    if r.derivative_of is not None:
+        typed["derivative"] = str(index[r.derivative_of])
     ET.SubElement(sv, r.type, typed)
     return sv
 
@@ -230,12 +257,12 @@ def model_description(unit, reference, *, model_identifier, guid, generation_too
         "stopTime": _num(getattr(unit, "DEFAULT_STOP_TIME", DEFAULT_STOP_TIME), "stopTime"),
         "stepSize": _num(getattr(unit, "DEFAULT_STEP_SIZE", DEFAULT_STEP_SIZE), "stepSize"),
     })
-    variables = ET.SubElement(root, "ModelVariables")
-    for r in rows:
-        variables.append(_scalar_variable(r))
-
     # ScalarVariable indices are 1-based positions in ModelVariables (= vr + 1 here).
     index = {r.name: r.vr + 1 for r in rows}
+    variables = ET.SubElement(root, "ModelVariables")
+    for r in rows:
+        variables.append(_scalar_variable(r, index))
+
     parameters = [index[r.name] for r in rows if r.kind == "parameter"]
     outputs = [r for r in rows if r.kind == "output"]
     structure = ET.SubElement(root, "ModelStructure")

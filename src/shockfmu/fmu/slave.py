@@ -96,6 +96,7 @@ class Variable(NamedTuple):
     max: object
     depends_on: tuple
     index: int  # position in its list (core.inputs, core.outputs or the parameter list)
+    derivative_of: str | None = None  # an input's Var.derivative_of
 
 
 def string_parameters(unit):
@@ -168,9 +169,10 @@ def layout(unit):
     """
     rows = []
 
-    def add(kind, typ, name, description, unit_symbol, start, lo, hi, depends_on, index):
+    def add(kind, typ, name, description, unit_symbol, start, lo, hi, depends_on, index,
+            derivative_of=None):
         rows.append(Variable(len(rows), kind, typ, name, description, unit_symbol, start,
-                             lo, hi, tuple(depends_on), index))
+                             lo, hi, tuple(depends_on), index, derivative_of))
 
     for k, p in enumerate(unit.PARAMETERS):
         add("parameter", "Real", p.name, p.description, p.unit, p.start, p.min, p.max, (), k)
@@ -179,10 +181,11 @@ def layout(unit):
     for k, (name, description, start) in enumerate(string_parameters(unit)):
         add("parameter", "String", name, description, None, start, None, None, (), k)
     for k, v in enumerate(unit.INPUTS):
-        add("input", "Real", v.name, v.description, v.unit, v.start, v.min, v.max, (), k)
+        add("input", "Real", v.name, v.description, v.unit, v.start, v.min, v.max, (), k,
+            getattr(v, "derivative_of", None))
     for k, v in enumerate(unit.OUTPUTS):
         add("output", "Real", v.name, v.description, v.unit, None, v.min, v.max,
-            v.depends_on, k)
+            v.depends_on, k, getattr(v, "derivative_of", None))
     return tuple(rows)
 
 

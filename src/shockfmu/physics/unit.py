@@ -83,6 +83,14 @@ class Var:
     strict_min : bool
         ``True`` when the value must be strictly greater than ``min``
         (resistances, masses).
+    inf_ok : bool
+        ``True`` when ``+inf`` is admissible (an open circuit's resistance).
+    derivative_of : str or None
+        For an input: the input this one is the rate of. The unit ramps that
+        input over a step from its value at the start, ``value + rate tau``
+        (the quarter car's road); the modelDescription says so with FMI's
+        ``derivative`` attribute, and a master then holds the value at the
+        step's start and the rate at its mean over the step.
     """
 
     name: str
@@ -93,7 +101,8 @@ class Var:
     max: float | None = None
     depends_on: tuple = ()
     strict_min: bool = False
-    inf_ok: bool = False  # +inf admissible (an open circuit's resistance)
+    inf_ok: bool = False
+    derivative_of: str | None = None
 
     def check(self, value, where=""):
         """Return ``None`` when ``value`` is admissible, else a message.

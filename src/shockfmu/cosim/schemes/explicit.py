@@ -21,7 +21,7 @@ same kernels as the general step.
 from __future__ import annotations
 
 from shockfmu.cosim.extrapolation import hold_weights
-from shockfmu.cosim.plan import WARNING
+from shockfmu.cosim.plan import RAMPED, WARNING
 
 __all__ = ["ExplicitStepper"]
 
@@ -53,7 +53,11 @@ class ExplicitStepper:
         self.can_roll_back = can_roll_back
         self.end = None  # predicted end values during a start-up correction
         self._wcache = {}
-        self.simple = self.p == 0 and not plan.loops
+        # A ramped pair fed by a unit that steps earlier needs the source's value at the
+        # start of the step (Plan.mark_start): at order 0, and at the first steps of an
+        # order p > 0, which hold as order 0 until there is history.
+        self.marks = any(u.ramp_earlier for u in plan.units)
+        self.simple = self.p == 0 and not plan.loops and not self.marks
         self.ft_order = plan.feedthrough_order() if self.simple else []
         self._rows = None  # bound by simple_step's first call
         self._ft_rows = None  # the feed-through pass, bound with _rows
@@ -114,7 +118,10 @@ class ExplicitStepper:
 
         An extrapolated value outside the input's declared ``min``/``max``
         is replaced by the source's current value (what order 0 holds) and
-        counted in ``stats["extrapolation_held"]``.
+        counted in ``stats["extrapolation_held"]``.  A ramped input
+        (:data:`~shockfmu.cosim.plan.RAMPED`) is held at its source's value
+        at the start of the step and its rate at the rate's mean over the
+        step (order 0: the mean of the values at the start and now).
 
         Parameters
         ----------
@@ -133,7 +140,16 @@ class ExplicitStepper:
         plan = self.plan
         big = plan.big
         if p == 0:
-            return u.take(big)
+            if not u.ramp_earlier:
+                return u.take(big)
+            changed = u.take(big, u.plain)
+            inp, start = u.inp, plan.start
+            for c in u.ramp_earlier:
+                val = c.start_value(start[c.J], big[c.J])
+                if val != inp[c.i]:
+                    inp[c.i] = val
+                    changed = True
+            return changed
         inp = u.inp
         H = plan.history
         H0 = H[0]
@@ -145,7 +161,9 @@ class ExplicitStepper:
         changed = False
         for c in u.conns:
             J = c.J
-            if c.earlier:
+            if c.ramp == RAMPED:  # ramped by the unit from its value at the start
+                raw = H0[J]
+            elif c.earlier:
                 raw = i0 * big[J] + i1 * H0[J] + i2 * H1[J]
             elif end is not None:
                 raw = e0 * end[J] + e1 * H0[J] + e2 * H1[J]
@@ -211,6 +229,8 @@ class ExplicitStepper:
         """
         plan = self.plan
         plan.push_history(t, self.p)
+        if self.marks:
+            plan.mark_start()
         if not (self.p and len(plan.history_t) <= self.p and self.can_roll_back):
             self._one_step(t, h)
             return

@@ -7,8 +7,10 @@ outputs at ``t + h`` through the connections.  Newton on ``g(z) = z``
 (:mod:`shockfmu.cosim.newton`) with a forward-difference Jacobian (one extra
 step of the one unit that reads the perturbed input, per unknown), kept
 between steps and renewed when a Newton step does not cut the residual
-tenfold.  At convergence every output at ``t + h`` is consistent with the
-inputs at ``t + h`` and no input is lagged: an absorber's inertia force
+tenfold.  A ramped pair (:data:`shockfmu.cosim.plan.RAMPED`: a unit that ramps
+an input by its rate over the step) keeps the value at the start of the step
+and the rate at its mean.  At convergence every output at ``t + h`` is
+consistent with the inputs at ``t + h`` and no input is lagged: an absorber's inertia force
 (``m_eq dv/dt`` from its input ``v``) is that of the step it acts in, which
 an explicit step passes on one step late.
 """
@@ -58,6 +60,8 @@ class ImplicitStepper:
             self.by_unit.append((u, ks))
         self.jacobian = None
         self.notes = []
+        # Ramped pairs: the value at its start, the rate at its mean (Plan.mark_start).
+        self.ramped = [(k, c) for k, (_u, c) in enumerate(self.slots) if c.ramp]
         # The inputs' declared ranges: the line search keeps every iterate inside them.
         self.lo = np.array([c.lo for _u, c in self.slots])
         self.hi = np.array([c.hi for _u, c in self.slots])
@@ -71,7 +75,8 @@ class ImplicitStepper:
         plan.noset = 0  # units are rolled back
 
     def targets(self):
-        """The input values the sources give now.
+        """The input values the sources give now (a ramped pair: its value at the step's start,
+        its rate the mean of the start and now).
 
         Returns
         -------
@@ -79,7 +84,11 @@ class ImplicitStepper:
             One per unknown [input units].
         """
         big = self.plan.big
-        return np.array([c.apply(big[c.J]) for _u, c in self.slots])
+        z = np.array([c.apply(big[c.J]) for _u, c in self.slots])
+        start = self.plan.start
+        for k, c in self.ramped:
+            z[k] = c.start_value(start[c.J], big[c.J])
+        return z
 
     def step(self, t, h):
         """One implicit macro step from ``t`` over ``h``.
@@ -103,6 +112,8 @@ class ImplicitStepper:
         states = {}
         stepped = set()
         probed = set()  # units left stepped with a perturbed input by the Jacobian
+        if self.ramped:
+            plan.mark_start()
         try:
             for u in plan.units:
                 if u.n_in:

@@ -79,6 +79,9 @@ def ecos_command():
         import ecospy
     except ImportError:
         return None, "ecospy is not installed (pip install -e \".[interop]\")"
+    except OSError as exc:  # its library loads at import and needs libtbb12
+        return None, (f"ecospy is installed but its library does not load ({exc}); it needs "
+                      "the system library libtbb12 (apt-get install libtbb12)")
     exe = Path(ecospy.__file__).parent / "binaries" / "ecos"
     if not exe.is_file():
         return None, f"ecospy has no ecos binary at {exe}"

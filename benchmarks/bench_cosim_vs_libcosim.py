@@ -299,10 +299,15 @@ def compare(args):
     if args.instructions:
         return print_instructions(args)
     runs = {r: [] for r in RUNNERS}
-    for _ in range(args.repeat):
-        for r in RUNNERS:
+    total = args.repeat * len(RUNNERS)
+    for k in range(args.repeat):
+        for j, r in enumerate(RUNNERS):
             extra = _child_flags(r, args.no_observer)
             runs[r].append(timed_child(r, args.system, args.stop_time, extra))
+            # Progress on stderr (the table on stdout stays clean): at --stop-time 30 a
+            # run takes minutes and the table comes only after all of them.
+            print(f"run {k * len(RUNNERS) + j + 1}/{total}: {_label(r, args.no_observer)} "
+                  f"{runs[r][-1]['wall']:.1f} s", file=sys.stderr, flush=True)
     steps = {r: runs[r][0]["steps"] for r in RUNNERS}
     if len(set(steps.values())) != 1:
         raise RuntimeError(f"the hosts took different numbers of steps: {steps}")

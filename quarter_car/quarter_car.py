@@ -27,8 +27,8 @@ the road height is extrapolated linearly from the value at the start of the
 step, ``z_r + dz_r tau``, which is exact for the piecewise-linear profiles of
 :mod:`quarter_car.road`. The modelDescription says so: ``dz_r`` carries FMI's
 ``derivative`` attribute naming ``z_r`` (a master that reads it holds ``z_r``
-at its value at the start of the step and ``dz_r`` at its mean over it). In contact and in the air the system is linear, so
-each step is the exact matrix exponential of the augmented system; lift-off
+at its value at the start of the step and ``dz_r`` at its mean over it). In
+contact and in the air the system is linear, so each step is the exact matrix exponential of the augmented system; lift-off
 and touch-down are located inside the step (:mod:`quarter_car.switched`).
 
 Outputs after :meth:`QuarterCar.step` refer to ``t + h`` with ``F`` held and

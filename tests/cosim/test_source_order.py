@@ -84,8 +84,7 @@ def test_road_fed_car_is_second_order(fmus, algorithm):
     errors = []
     for h in (1e-3, 5e-4):
         r = Master(_system(fmus), algorithm, step=h).run(T_END, progress=False)
-        x = r["car.x"]
-        errors.append(np.max(np.abs(x - _exact(r.time))) / np.max(np.abs(x)))
+        errors.append(_travel_error(r))
     # The car's own flow is exact for a linear road over a step, so the error is that of
     # the road's linear extrapolation, second order: the ratio is 4 for halved steps
     # (3.5: the largest error moves a little between the two runs). Measured: 1.6e-4 and

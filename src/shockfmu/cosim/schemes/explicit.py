@@ -229,8 +229,8 @@ class ExplicitStepper:
         """
         plan = self.plan
         plan.push_history(t, self.p)
-        if self.marks:
-            plan.mark_start()
+        if self.marks and (self.p == 0 or len(plan.history_t) <= self.p):
+            plan.mark_start()  # order 0 holds here (p > 0: until there is history)
         if not (self.p and len(plan.history_t) <= self.p and self.can_roll_back):
             self._one_step(t, h)
             return

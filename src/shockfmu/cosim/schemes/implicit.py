@@ -10,9 +10,9 @@ between steps and renewed when a Newton step does not cut the residual
 tenfold.  A ramped pair (:data:`shockfmu.cosim.plan.RAMPED`: a unit that ramps
 an input by its rate over the step) keeps the value at the start of the step
 and the rate at its mean.  At convergence every output at ``t + h`` is
-consistent with the inputs at ``t + h`` and no input is lagged: an absorber's inertia force
-(``m_eq dv/dt`` from its input ``v``) is that of the step it acts in, which
-an explicit step passes on one step late.
+consistent with the inputs at ``t + h`` and no input is lagged: an absorber's
+inertia force (``m_eq dv/dt`` from its input ``v``) is that of the step it acts
+in, which an explicit step passes on one step late.
 """
 
 from __future__ import annotations

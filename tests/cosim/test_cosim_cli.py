@@ -83,7 +83,7 @@ def test_implicit_coupling_from_the_command_line(fake_reader, tmp_path, capsys):
             "--no-progress"]
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
-    assert "implicit coupling" in text and ", 0 steps not converged" in text
+    assert "implicit coupling" in text and ", 0 steps without a fixed point" in text
 
 
 def test_no_feedthrough_runs_libcosims_algorithm(fake_reader, tmp_path):

@@ -106,8 +106,11 @@ class Master:
         inputs' values at the end of the step, found by Newton iteration
         with rollback (needs ``canGetAndSetFMUstate``; about two evaluations
         of the system per step once the Jacobian is known). Use it for an
-        absorber with reflected inertia, whose acceleration-dependent force
-        an explicit step passes on one step late.
+        absorber with reflected inertia that is always engaged, whose
+        acceleration-dependent force an explicit step passes on one step late;
+        behind a one-way clutch the explicit step is the more accurate (a step
+        in which the clutch switches has no fixed point and is stepped
+        explicitly, ``tests/cosim/test_implicit_switch.py``).
     pool : shockfmu.cosim.fmi.FMUPool, optional
         Extracts the FMUs and owns their instances (an object with the
         interface of :class:`~shockfmu.cosim.fmi.FMUPool`: ``instances``,
@@ -269,7 +272,8 @@ class Master:
                 loop_max_iter=self.loop_max_iter)
             self.ledger = plan.ledger
             self.loop_stats = plan.stats
-            implicit = ImplicitStepper(plan) if self.coupling == "implicit" else None
+            implicit = (ImplicitStepper(plan, self.algorithm) if self.coupling == "implicit"
+                        else None)
             if implicit is not None:
                 notes = implicit.notes
             for u in plan.units:

@@ -121,7 +121,9 @@ def build_parser(prog="shockfmu cosim"):
                     help="order of the input extrapolation")
     ap.add_argument("--coupling", default="explicit", choices=["explicit", "implicit"],
                     help="implicit: every unit steps with its inputs' end-of-step values "
-                         "(Newton with rollback), for absorbers with reflected inertia")
+                         "(Newton with rollback), for reflected inertia that is always "
+                         "engaged (behind a one-way clutch the explicit step is the more "
+                         "accurate)")
     ap.add_argument("--no-feedthrough", action="store_true",
                     help="read each output only right after its unit's step (libcosim's "
                          "fixed-step algorithm; with --algorithm jacobi the results match it)")

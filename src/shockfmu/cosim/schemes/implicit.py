@@ -13,6 +13,15 @@ and the rate at its mean.  At convergence every output at ``t + h`` is
 consistent with the inputs at ``t + h`` and no input is lagged: an absorber's
 inertia force (``m_eq dv/dt`` from its input ``v``) is that of the step it acts
 in, which an explicit step passes on one step late.
+
+A switch inside the step (a one-way clutch engaging or releasing) can leave
+``g`` without a fixed point.  Such a step is rolled back and taken by the
+explicit scheme instead (:class:`~shockfmu.cosim.schemes.explicit.ExplicitStepper`,
+order 0): a consistent step with the explicit scheme's error.  Keeping the
+iterate with the smallest residual instead holds a force on a unit that its
+source did not give for the whole step; such steps cover a fixed stretch of
+time around each switch, so their number grows as ``1/h`` and the run did not
+converge (``tests/cosim/test_implicit_switch.py``).
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import numpy as np
 
 from shockfmu.cosim.newton import (RENEW_JACOBIAN, converged, fd_jacobian, max_abs,
                                    newton_delta)
+from shockfmu.cosim.schemes.explicit import ExplicitStepper
 from shockfmu.errors import CouplingError
 
 __all__ = ["IMPLICIT_MIN_DAMPING", "ImplicitStepper", "NOTES_KEPT"]
@@ -44,10 +54,14 @@ class ImplicitStepper:
     ----------
     plan : shockfmu.cosim.plan.Plan
         The compiled plan.
+    algorithm : {"gauss-seidel", "jacobi"}
+        The explicit scheme that takes a step without a fixed point.
     """
 
-    def __init__(self, plan):
+    def __init__(self, plan, algorithm="gauss-seidel"):
         self.plan = plan
+        self.algorithm = algorithm
+        self.explicit = None  # built at the first step without a fixed point
         self.slots = []  # (unit, Connection) of every unknown
         self.by_unit = []  # (unit, [positions of its inputs in z])
         for u in plan.units:
@@ -94,10 +108,11 @@ class ImplicitStepper:
         """One implicit macro step from ``t`` over ``h``.
 
         A force that switches inside the step (a clutch engaging, Coulomb
-        friction at a reversal) can leave ``g`` without a fixed point; the
-        step then keeps the iterate with the smallest residual and is counted
-        in ``stats["coupling_unconverged"]`` (the first :data:`NOTES_KEPT`,
-        with time and input, in :attr:`notes`).
+        friction at a reversal) can leave ``g`` without a fixed point; every
+        unit is then rolled back and the step taken explicitly (the
+        algorithm's explicit step at order 0), counted in
+        ``stats["coupling_unconverged"]`` (the first :data:`NOTES_KEPT`, with
+        time and input, in :attr:`notes`).
 
         Parameters
         ----------
@@ -109,16 +124,17 @@ class ImplicitStepper:
         plan = self.plan
         stats = plan.stats
         tol = plan.loop_tol
-        states = {}
         stepped = set()
         probed = set()  # units left stepped with a perturbed input by the Jacobian
         if self.ramped:
             plan.mark_start()
+        # Every unit, the buffer and the ledger at t: the iteration rolls the units with
+        # inputs back, a step without a fixed point all of them.
+        saved = plan.save(t)
+        states = {u.name: st for u, st, _inp in saved["units"]}
         try:
             for u in plan.units:
-                if u.n_in:
-                    states[u.name] = u.inst.get_state(t)
-                else:  # its outputs do not depend on anything the iteration changes
+                if not u.n_in:  # its outputs do not depend on anything the iteration changes
                     plan.step_unit(u, t, h)
 
             def evaluate(z, only=None):
@@ -149,7 +165,6 @@ class ImplicitStepper:
             z[~np.isfinite(z)] = 0.0
             g = evaluate(z)
             r = g - z
-            best = (max_abs(r), z)
             fresh = self.jacobian is None
             it = stalled = 0
             while not converged(z, r, tol) and it < plan.loop_max_iter:
@@ -196,26 +211,26 @@ class ImplicitStepper:
                         break
                 fresh = not max_abs(rn) < RENEW_JACOBIAN * norm0
                 z, g, r = zn, gn, rn
-                if max_abs(r) < best[0]:
-                    best = (max_abs(r), z)
             if not converged(z, r, tol):
                 # No fixed point within the step: the held inputs cannot follow a switch
-                # inside it. Keep the best iterate, count the step and say where it was.
+                # inside it. Take the step explicitly from the start (consistent, with the
+                # explicit scheme's error), count it and say where the residual was.
                 self.jacobian = None
-                z = best[1]
-                g = evaluate(z)
-                r = g - z
-                k = int(np.argmax(np.abs(r)))
+                k = int(np.argmax(np.abs(r)))  # of the last iterate
                 u, c = self.slots[k]
+                note = (f"t = {t:.9g} s: no fixed point of the implicit step (a switch inside "
+                        f"it; {u.name}.{u.in_names[c.i]} = {z[k]:.6g} held, its source gives "
+                        f"{g[k]:.6g}): stepped explicitly ({self.algorithm})")
+                plan.restore(saved, t)
+                if self.explicit is None:
+                    self.explicit = ExplicitStepper(plan, self.algorithm, 0, True)
+                self.explicit.step(t, h)
                 stats["coupling_unconverged"] += 1
                 if stats["coupling_unconverged"] <= NOTES_KEPT:
-                    self.notes.append(
-                        f"t = {t:.9g} s: implicit coupling did not converge, kept the best "
-                        f"iterate: {u.name}.{u.in_names[c.i]} = {z[k]:.6g}, its source gives "
-                        f"{g[k]:.6g}")
-            for u in plan.units:
-                if u.keep:
-                    u.remember_step()
+                    self.notes.append(note)
+            else:
+                for u in plan.units:
+                    if u.keep:
+                        u.remember_step()
         finally:
-            for name, st in states.items():
-                plan.by_name[name].inst.free_state(st)
+            plan.free_saved(saved)

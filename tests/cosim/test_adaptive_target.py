@@ -35,7 +35,10 @@ still miss. With ``extrapolation=2`` at tol 1e-4 the viscous car meets the targe
 (E_mech 2.5e-4, travel 5.0e-4 with 298 accepted steps: the last case, which must
 pass); the other five do worse with extrapolated forces at every tol from 1e-3 to 1e-4
 (mmr travel 2.2e-2 to 2.6e-1, rack-pinion 1.1e-2 to 2.6e-2), and the semi-active car
-fails at 1e-4 (error estimate 2e3 at the smallest step, t = 8.9 ms). The paragraphs
+failed at 1e-4 (error estimate 2e3 at the smallest step, t = 8.9 ms: a jump of its E_loss,
+now accepted there, ``test_adaptive_jump.py``; it then ends with E_mech 7.0e-3,
+E_harvested 3.0e-2, travel 3.5e-2 and 6453 accepted steps, 5971 of them in the first
+9.5 ms, where the cumulative energies' scale is still near zero). The paragraphs
 below were measured before, with the road a step ahead in the adaptive runs.
 
 Since the fixed-step Gauss-Seidel order steps the road after the vehicle

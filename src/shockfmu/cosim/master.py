@@ -203,6 +203,7 @@ class Master:
         self.graph = None
         self.instances = {}
         self._stop = [False]  # set by request_stop (a list: the loops read it cheaply)
+        self._adaptive_notes = []  # the adaptive stepper's notes of the current run
 
     def request_stop(self):
         """Ask the current (or next) :meth:`run` to stop at the end of its current step.
@@ -262,7 +263,7 @@ class Master:
         self._rec = rec
         self._partial = None
         self.loop_stats = {}
-        notes = []
+        notes, counted = [], None  # the scheme's notes, and the stats key that counts them
         wall0 = _time.perf_counter()
         bar = ProgressBar(t0, t_end, enabled=progress)
         try:
@@ -275,7 +276,7 @@ class Master:
             implicit = (ImplicitStepper(plan, self.algorithm) if self.coupling == "implicit"
                         else None)
             if implicit is not None:
-                notes = implicit.notes
+                notes, counted = implicit.notes, "coupling_unconverged"
             for u in plan.units:
                 u.inst.enter_initialization(t0)
             for u in plan.units:
@@ -297,13 +298,14 @@ class Master:
             explicit = ExplicitStepper(plan, self.algorithm, self.extrapolation, can_roll_back)
             if self.algorithm == "adaptive":
                 steps, rejected = self._run_adaptive(plan, explicit, t0, t_end, bar)
+                notes, counted = self._adaptive_notes, "adaptive_jumps"
             else:
                 steps, rejected = self._run_fixed(plan, implicit or explicit, t0, t_end, bar)
             self._flush()
             wall = _time.perf_counter() - wall0
             messages = {n: list(i.messages) for n, i in pool.instances.items() if i.messages}
             if notes:
-                n_bad = plan.stats["coupling_unconverged"]
+                n_bad = plan.stats[counted]
                 messages["master"] = notes + ([f"... {n_bad - len(notes)} more"]
                                               if n_bad > len(notes) else [])
             times, values = rec.arrays()
@@ -444,6 +446,7 @@ class Master:
             plan, explicit, t0, t_end, self.step, min_step=self.min_step,
             max_step=self.max_step, tol=self.tol, atol=self.atol, energy_atol=self.energy_atol,
             error_estimate=self.error_estimate, safety=self.safety, record=self._record)
+        self._adaptive_notes = stepper.notes
         while stepper.status == "running":
             if self._stop[0]:
                 self._stopped(stepper.t)

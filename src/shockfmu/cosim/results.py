@@ -958,6 +958,9 @@ def _steps_text(result):
     if stats.get("extrapolation_held"):
         steps += (f"; {stats['extrapolation_held']} extrapolated inputs beyond their declared "
                   "range held at the source's value")
+    if stats.get("adaptive_jumps"):
+        steps += (f"; {stats['adaptive_jumps']} steps accepted at the smallest step across a "
+                  "jump")
     return steps
 
 

@@ -31,7 +31,7 @@ from shockfmu.cosim.plan import DISCARD
 from shockfmu.errors import CouplingError
 
 __all__ = ["ERROR_ESTIMATES", "AdaptiveStepper", "compared_outputs", "doubling_error",
-           "reject_factor", "step_factor"]
+           "is_jump", "reject_factor", "step_factor"]
 
 ERROR_ESTIMATES = ("doubling", "energy", "both")
 
@@ -54,6 +54,48 @@ FAILURE_SHRINK = 0.25
 fraction of its size: there is no error estimate to scale by."""
 ERROR_FLOOR = 1e-10
 """Smallest error the controller divides by (an exact step would ask for infinite growth)."""
+JUMPS_NOTED = 5
+"""Steps accepted across a jump that are described in the result's messages (the rest are
+counted in ``stats["adaptive_jumps"]``)."""
+
+
+def is_jump(err, H, last):
+    """Whether a step rejected at the smallest step straddles a jump rather than a step error.
+
+    A step error of the coupling falls with the step as ``H^(q + 1)`` (``q >= 1``),
+    by at least ``(H / H_prev)^2`` from one attempt to the next; the difference
+    between one step of ``H`` and two of ``H/2`` across a jump (an inductor's energy
+    dumped when a controller opens the circuit at a velocity reversal, on one side of
+    the reversal and not on the other) does not fall at all. Here: the estimate fell by
+    less than ``sqrt(H / H_prev)``.
+
+    Parameters
+    ----------
+    err : float
+        Scaled error of the attempt at the smallest step [-].
+    H : float
+        Its step [s].
+    last : tuple or None
+        ``(H_prev, err_prev)`` of the attempt rejected before it in the same step
+        ([s], [-]); ``None`` when it is the first.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> is_jump(6.0e3, 1e-7, (2.9e-7, 6.0e3))  # the same difference at a third of the step
+    True
+    >>> is_jump(2.0, 1e-7, (4e-7, 40.0))  # fell 20-fold for a step 4 times smaller
+    False
+    >>> is_jump(2.0, 1e-7, None)  # nothing to compare with: no
+    False
+    """
+    if last is None or not math.isfinite(err):
+        return False
+    H_prev, err_prev = last
+    return H < H_prev and err >= err_prev * math.sqrt(H / H_prev)
 
 
 def step_factor(err, err_prev, k, safety=SAFETY):
@@ -213,6 +255,9 @@ class AdaptiveStepper:
         After the last :meth:`step`.
     accepted, rejected : int
         Step counts.
+    notes : list of str
+        The first :data:`JUMPS_NOTED` steps accepted at the smallest step across a
+        jump (:func:`is_jump`), with time and output.
     """
 
     def __init__(self, plan, explicit, t0, t_end, h0, *, min_step, max_step, tol, atol,
@@ -239,6 +284,9 @@ class AdaptiveStepper:
         self.pscale = [0.0] * (len(self.ledger.bonds) if self.ledger is not None else 0)
         self.err_prev = 1.0
         self.accepted = self.rejected = 0
+        self.notes = []
+        plan.stats.setdefault("adaptive_jumps", 0)
+        self._yc = None  # the compared outputs after the step of H (for a jump's note)
         self.eps = 1e-12 * max(1.0, abs(t_end))
         self.status = "running" if t0 < t_end - self.eps else "finished"
         plan.noset = 0
@@ -250,7 +298,7 @@ class AdaptiveStepper:
         err, mid = 0.0, None
         if self.use_doubling:
             step(t, H)
-            yc = np.array([big[J] for J in self.compared])
+            yc = self._yc = np.array([big[J] for J in self.compared])
             plan.restore(saved, t)
             step(t, 0.5 * H)
             e1 = ledger.step(0.5 * H) if ledger is not None else []
@@ -281,14 +329,22 @@ class AdaptiveStepper:
     def step(self):
         """Take one accepted step (retrying rejected ones).
 
+        A step rejected at the smallest step whose estimate did not fall with the
+        step (:func:`is_jump`) straddles a jump, located to within the smallest
+        step: it is accepted, counted in ``stats["adaptive_jumps"]`` and noted
+        (:attr:`notes`), and the next step is chosen as after an estimate on target.
+
         Returns
         -------
         str or None
             ``None``, or why the run failed (then :attr:`status` is
-            ``"failed"``): a step rejected at the smallest step size.
+            ``"failed"``): a step rejected at the smallest step size (a unit's
+            refusal, a loop that did not converge, or an error that still falls
+            with the step).
         """
         plan = self.plan
         t, t_end = self.t, self.t_end
+        last = None  # (H, err) of the attempt rejected before, in this step
         while True:
             H = min(self.h, self.max_step, t_end - t)
             if t_end - (t + H) < self.min_step:
@@ -305,6 +361,11 @@ class AdaptiveStepper:
                 failure, err = exc, math.inf  # the unit refused the step: try a smaller one
             except CouplingError as exc:  # an algebraic loop that did not converge
                 failure, err = exc, math.inf
+            smallest = H <= self.min_step * (1.0 + 1e-9)
+            jump = err > 1.0 and failure is None and smallest and is_jump(err, H, last)
+            if jump:
+                self._note_jump(t, H, err, yf)
+                err = 1.0  # the controller goes on as after an estimate on target
             if err <= 1.0:
                 plan.free_saved(saved)
                 for k, (ea, ev) in enumerate(energy):
@@ -325,7 +386,8 @@ class AdaptiveStepper:
             plan.restore(saved, t)
             plan.free_saved(saved)
             self.rejected += 1
-            if H <= self.min_step * (1.0 + 1e-9):
+            last = (H, err)
+            if smallest:
                 why = (str(failure) if failure is not None
                        else f"error estimate {err:.3g} > 1 (tol = {self.tol:g})")
                 self.status = "failed"
@@ -333,3 +395,19 @@ class AdaptiveStepper:
                         f"h = {H:.3g} s: {why}")
             self.h = max(self.min_step, H * reject_factor(err, self.k, failure is not None,
                                                           self.safety))
+
+    def _note_jump(self, t, H, err, yf):
+        """Count a step accepted across a jump and describe the first ones."""
+        stats = self.plan.stats
+        stats["adaptive_jumps"] += 1
+        if stats["adaptive_jumps"] > JUMPS_NOTED or self._yc is None or not len(yf):
+            return
+        yc = self._yc
+        s = np.maximum(self.scale, np.maximum(np.abs(yf), np.abs(yc)))
+        s = np.array([s[g].max() for g in self.groups])
+        k = int(np.argmax(np.abs(yf - yc) / (self.atol + self.tol * s)))
+        name = self.plan.names[self.compared[k]]
+        self.notes.append(
+            f"t = {t:.9g} s: a jump inside the step ({name}: {yc[k]:.6g} after one step of "
+            f"{H:.3g} s, {yf[k]:.6g} after two of half; error estimate {err:.3g}, not "
+            "falling with the step): accepted at the smallest step")

@@ -41,33 +41,30 @@ from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.ssd import read_ssd
 
 ROOT = Path(__file__).resolve().parents[2]
-SYSTEM = ROOT / "ssp" / "quarter_car_mmr.ssd"
 T_END = 0.25
+
+
+def _runs(name, *implicit_steps):
+    """The 12.5 us reference, the explicit 0.1 ms run and implicit runs of ``name``."""
+    ensure_built()
+
+    def run(step, **options):
+        return Master(read_ssd(ROOT / "ssp" / f"{name}.ssd"), "gauss-seidel", step=step,
+                      **options).run(T_END, progress=False)
+
+    out = {"ref": run(1.25e-5), "explicit": run(1e-4)}
+    out.update({h: run(h, coupling="implicit") for h in implicit_steps})
+    return out
 
 
 @pytest.fixture(scope="module")
 def runs():
-    ensure_built()
-
-    def run(step, **options):
-        return Master(read_ssd(SYSTEM), "gauss-seidel", step=step, **options).run(
-            T_END, progress=False)
-
-    return {"ref": run(1.25e-5), "explicit": run(1e-4),
-            "implicit": run(1e-4, coupling="implicit"),
-            "implicit_half": run(5e-5, coupling="implicit")}
+    return _runs("quarter_car_mmr", 1e-4, 5e-5)
 
 
 @pytest.fixture(scope="module")
 def backlash_runs():
-    ensure_built()
-
-    def run(step, **options):
-        return Master(read_ssd(ROOT / "ssp" / "quarter_car_rack_pinion.ssd"), "gauss-seidel",
-                      step=step, **options).run(T_END, progress=False)
-
-    return {"ref": run(1.25e-5), "explicit": run(1e-4),
-            "implicit": run(1e-4, coupling="implicit")}
+    return _runs("quarter_car_rack_pinion", 1e-4)
 
 
 def _errors(r, ref):
@@ -80,7 +77,7 @@ def _errors(r, ref):
 
 
 def test_a_step_without_a_fixed_point_is_stepped_explicitly(runs):
-    r = runs["implicit"]
+    r = runs[1e-4]
     assert r.loop_stats["coupling_unconverged"] > 0
     notes = r.messages["master"]
     assert "no fixed point" in notes[0] and "stepped explicitly" in notes[0], notes[0]
@@ -88,35 +85,24 @@ def test_a_step_without_a_fixed_point_is_stepped_explicitly(runs):
 
 def test_the_implicit_coupling_converges_across_clutch_switches(runs):
     ref = runs["ref"]
-    coarse = _errors(runs["implicit"], ref)
-    fine = _errors(runs["implicit_half"], ref)
+    coarse = _errors(runs[1e-4], ref)
+    fine = _errors(runs[5e-5], ref)
     for name, c, f in zip(("E_mech", "travel"), coarse, fine):
         assert c / f > 1.6, (name, c, f)
 
 
-def test_readme_numbers_of_the_implicit_coupling_on_a_rectifier(runs):
-    # README, section on reflected inertia: implicit E_mech 4.3 %, travel 4.3 % at 0.1 ms
-    # on quarter_car_mmr; the explicit default 0.39 % and 1.6 %.
-    ref = runs["ref"]
-    e_i, x_i = _errors(runs["implicit"], ref)
-    e_e, x_e = _errors(runs["explicit"], ref)
-    assert e_i == pytest.approx(4.3e-2, rel=0.1)
-    assert x_i == pytest.approx(4.3e-2, rel=0.1)
-    assert e_e == pytest.approx(3.9e-3, rel=0.1)
-    assert x_e == pytest.approx(1.6e-2, rel=0.1)
+# README, section on reflected inertia, at 0.1 ms: implicit E_mech and travel, then the
+# explicit default's. The rectifier; the shipped rack-pinion (a 0.5 mm backlash gap in
+# front of its 250 kg reflected inertia).
+README = {"runs": (4.3e-2, 4.3e-2, 3.9e-3, 1.6e-2),
+          "backlash_runs": (1.2e-2, 4.4e-3, 1.3e-3, 2.6e-3)}
 
 
-def test_readme_numbers_of_the_implicit_coupling_behind_a_backlash_gap(backlash_runs):
-    # README: the shipped rack-pinion (backlash 0.5 mm in front of a 250 kg flywheel
-    # mass) at 0.1 ms, implicit E_mech 1.2 %, travel 0.44 %; the explicit default 0.13 %
-    # and 0.26 %.
-    ref = backlash_runs["ref"]
-    e_i, x_i = _errors(backlash_runs["implicit"], ref)
-    e_e, x_e = _errors(backlash_runs["explicit"], ref)
-    assert e_i == pytest.approx(1.2e-2, rel=0.1)
-    assert x_i == pytest.approx(4.4e-3, rel=0.1)
-    assert e_e == pytest.approx(1.3e-3, rel=0.1)
-    assert x_e == pytest.approx(2.6e-3, rel=0.1)
+@pytest.mark.parametrize("fixture", sorted(README))
+def test_readme_numbers_of_the_implicit_coupling(fixture, request):
+    r = request.getfixturevalue(fixture)
+    measured = _errors(r[1e-4], r["ref"]) + _errors(r["explicit"], r["ref"])
+    assert measured == pytest.approx(README[fixture], rel=0.1)
 
 
 def test_rigid_gears_need_the_implicit_coupling():

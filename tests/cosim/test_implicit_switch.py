@@ -124,3 +124,12 @@ def test_rigid_gears_need_the_implicit_coupling():
     r = Master(system(), "gauss-seidel", step=1e-4, coupling="implicit").run(0.05,
                                                                              progress=False)
     assert np.max(np.abs(r["vehicle.x"])) < 0.01
+
+
+def test_the_fallback_step_is_the_chosen_algorithms():
+    # --algorithm jacobi --coupling implicit: a step without a fixed point is a Jacobi step.
+    ensure_built()
+    r = Master(read_ssd(ROOT / "ssp" / "quarter_car_mmr.ssd"), "jacobi", step=1e-4,
+               coupling="implicit").run(0.012, progress=False)
+    assert r.loop_stats["coupling_unconverged"] > 0
+    assert r.messages["master"][0].endswith("stepped explicitly (jacobi)")

@@ -203,7 +203,6 @@ class Master:
         self.graph = None
         self.instances = {}
         self._stop = [False]  # set by request_stop (a list: the loops read it cheaply)
-        self._adaptive_notes = []  # the adaptive stepper's notes of the current run
 
     def request_stop(self):
         """Ask the current (or next) :meth:`run` to stop at the end of its current step.
@@ -297,8 +296,8 @@ class Master:
             can_roll_back = all(i.can_get_set_state for i in graph.interfaces.values())
             explicit = ExplicitStepper(plan, self.algorithm, self.extrapolation, can_roll_back)
             if self.algorithm == "adaptive":
-                steps, rejected = self._run_adaptive(plan, explicit, t0, t_end, bar)
-                notes, counted = self._adaptive_notes, "adaptive_jumps"
+                steps, rejected, notes = self._run_adaptive(plan, explicit, t0, t_end, bar)
+                counted = "adaptive_jumps"
             else:
                 steps, rejected = self._run_fixed(plan, implicit or explicit, t0, t_end, bar)
             self._flush()
@@ -441,12 +440,11 @@ class Master:
         return done, 0
 
     def _run_adaptive(self, plan, explicit, t0, t_end, bar):
-        """Adaptive steps until ``t_end`` or a stop request; ``(accepted, rejected)``."""
+        """Adaptive steps until ``t_end`` or a stop request; ``(accepted, rejected, notes)``."""
         stepper = AdaptiveStepper(
             plan, explicit, t0, t_end, self.step, min_step=self.min_step,
             max_step=self.max_step, tol=self.tol, atol=self.atol, energy_atol=self.energy_atol,
             error_estimate=self.error_estimate, safety=self.safety, record=self._record)
-        self._adaptive_notes = stepper.notes
         while stepper.status == "running":
             if self._stop[0]:
                 self._stopped(stepper.t)
@@ -455,4 +453,4 @@ class Master:
             if stepper.status == "failed":
                 raise CouplingError(message)
             bar.update(stepper.t)
-        return stepper.accepted, stepper.rejected
+        return stepper.accepted, stepper.rejected, stepper.notes

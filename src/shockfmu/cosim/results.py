@@ -954,7 +954,8 @@ def _steps_text(result):
     stats = result.loop_stats or {}
     if "coupling_evaluations" in stats:
         steps += (f"; implicit coupling, {stats['coupling_evaluations']} evaluations, "
-                  f"{stats['coupling_unconverged']} steps without a fixed point stepped explicitly")
+                  f"{stats['coupling_unconverged']} steps without a fixed point stepped "
+                  "explicitly")
     if stats.get("extrapolation_held"):
         steps += (f"; {stats['extrapolation_held']} extrapolated inputs beyond their declared "
                   "range held at the source's value")

@@ -64,9 +64,9 @@ def is_jump(err, H, last):
 
     A step error of the coupling falls with the step as ``H^(q + 1)`` (``q >= 1``),
     by at least ``(H / H_prev)^2`` from one attempt to the next; the difference
-    between one step of ``H`` and two of ``H/2`` across a jump (an inductor's energy
-    dumped when a controller opens the circuit at a velocity reversal, on one side of
-    the reversal and not on the other) does not fall at all. Here: the estimate fell by
+    between one step of ``H`` and two of ``H/2`` across a jump (a compliant clutch's
+    wound-up energy booked as loss when the velocity reverses, on one side of the
+    reversal and not on the other) does not fall at all. Here: the estimate fell by
     less than ``sqrt(H / H_prev)``.
 
     Parameters
@@ -189,6 +189,14 @@ def compared_outputs(plan):
     return slots, groups
 
 
+def _scaled_differences(yc, yf, scale, groups, atol, tol):
+    """``|yf - yc| / (atol + tol s)`` of every compared output, arguments as for
+    :func:`doubling_error` (which is their largest)."""
+    s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
+    s = np.array([s[g].max() for g in groups])
+    return np.abs(yf - yc) / (atol + tol * s)
+
+
 def doubling_error(yc, yf, scale, groups, atol, tol):
     """Largest ``|yf - yc| / (atol + tol s)`` over the compared outputs.
 
@@ -213,9 +221,7 @@ def doubling_error(yc, yf, scale, groups, atol, tol):
         reached so far (this step included) by any compared output with the
         same unit.
     """
-    s = np.maximum(scale, np.maximum(np.abs(yf), np.abs(yc)))
-    s = np.array([s[g].max() for g in groups])
-    return float(np.max(np.abs(yf - yc) / (atol + tol * s)))
+    return float(np.max(_scaled_differences(yc, yf, scale, groups, atol, tol)))
 
 
 class AdaptiveStepper:
@@ -286,19 +292,22 @@ class AdaptiveStepper:
         self.accepted = self.rejected = 0
         self.notes = []
         plan.stats.setdefault("adaptive_jumps", 0)
-        self._yc = None  # the compared outputs after the step of H (for a jump's note)
         self.eps = 1e-12 * max(1.0, abs(t_end))
         self.status = "running" if t0 < t_end - self.eps else "finished"
         plan.noset = 0
 
     def _attempt(self, t, H, saved):
-        """Steps of one attempt: ``(err, energy, mid, yf)``; may raise."""
+        """Steps of one attempt: ``(err, energy, mid, yc, yf)``; may raise.
+
+        ``yc`` (``None`` without step doubling) and ``yf`` are the compared outputs
+        after the step of ``H`` and after the two of ``H/2``.
+        """
         plan, ledger, step = self.plan, self.ledger, self.explicit.step
         big = plan.big
-        err, mid = 0.0, None
+        err, mid, yc = 0.0, None, None
         if self.use_doubling:
             step(t, H)
-            yc = self._yc = np.array([big[J] for J in self.compared])
+            yc = np.array([big[J] for J in self.compared])
             plan.restore(saved, t)
             step(t, 0.5 * H)
             e1 = ledger.step(0.5 * H) if ledger is not None else []
@@ -324,7 +333,7 @@ class AdaptiveStepper:
                 err = max(err, abs(ea - ev) / (self.energy_atol + self.tol * p_big * H))
         if not math.isfinite(err):
             err = math.inf
-        return err, energy, mid, yf
+        return err, energy, mid, yc, yf
 
     def step(self):
         """Take one accepted step (retrying rejected ones).
@@ -353,7 +362,7 @@ class AdaptiveStepper:
             failure = None
             energy = []
             try:
-                err, energy, mid, yf = self._attempt(t, H, saved)
+                err, energy, mid, yc, yf = self._attempt(t, H, saved)
             except FMIStatusError as exc:
                 if exc.status != DISCARD:
                     plan.free_saved(saved)
@@ -364,7 +373,7 @@ class AdaptiveStepper:
             smallest = H <= self.min_step * (1.0 + 1e-9)
             jump = err > 1.0 and failure is None and smallest and is_jump(err, H, last)
             if jump:
-                self._note_jump(t, H, err, yf)
+                self._note_jump(t, H, err, yc, yf)
                 err = 1.0  # the controller goes on as after an estimate on target
             if err <= 1.0:
                 plan.free_saved(saved)
@@ -396,16 +405,14 @@ class AdaptiveStepper:
             self.h = max(self.min_step, H * reject_factor(err, self.k, failure is not None,
                                                           self.safety))
 
-    def _note_jump(self, t, H, err, yf):
+    def _note_jump(self, t, H, err, yc, yf):
         """Count a step accepted across a jump and describe the first ones."""
         stats = self.plan.stats
         stats["adaptive_jumps"] += 1
-        if stats["adaptive_jumps"] > JUMPS_NOTED or self._yc is None or not len(yf):
+        if stats["adaptive_jumps"] > JUMPS_NOTED or yc is None or not len(yf):
             return
-        yc = self._yc
-        s = np.maximum(self.scale, np.maximum(np.abs(yf), np.abs(yc)))
-        s = np.array([s[g].max() for g in self.groups])
-        k = int(np.argmax(np.abs(yf - yc) / (self.atol + self.tol * s)))
+        k = int(np.argmax(_scaled_differences(yc, yf, self.scale, self.groups, self.atol,
+                                              self.tol)))
         name = self.plan.names[self.compared[k]]
         self.notes.append(
             f"t = {t:.9g} s: a jump inside the step ({name}: {yc[k]:.6g} after one step of "

@@ -108,6 +108,7 @@ def test_the_wheel_carries_what_the_package_needs_at_run_time(installed):
                      for pattern in SHIPPED_PATTERNS for p in (ROOT / "ssp").glob(pattern))
     assert shipped and {f"shockfmu/scenarios/shipped/{s}" for s in shipped} <= names
     for name in ("shockfmu/fmu/c_host/fmu_host.c", "shockfmu/fmu/front/shockfmu_front.c",
+                 "shockfmu/cosim/schemes/explicit_kernel.c",
                  "quarter_car/c_quarter_car/quarter_car.c"):
         assert name in names
     assert not [n for n in names if n.startswith("tests/") or "/tests/" in n]

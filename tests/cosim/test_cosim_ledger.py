@@ -1,12 +1,15 @@
 """Energy ledger on a viscous absorber + mass-spring 'vehicle'."""
 
+import ctypes
+
+import numpy as np
 import pytest
 
 from unit_fmus import build_test_fmus
 
 from shockfmu.cosim import Master
 from shockfmu.cosim.graph import read_interface
-from shockfmu.cosim.ledger import PowerBond, find_bonds
+from shockfmu.cosim.ledger import EnergyLedger, PowerBond, find_bonds
 from shockfmu.fmu.build import ensure_built
 from shockfmu.ssp.model import Component, Connection, System
 
@@ -107,3 +110,44 @@ def test_ledger_closure_counts_the_stored_energy(fmus):
     assert e.E_stored > 0.1 * e.E_mech
     assert abs(e.closure) < 0.01 * e.E_mech
     assert e.E_coupling == pytest.approx(e.E_harvested + e.E_loss + e.E_stored, rel=1e-6)
+
+
+class _Held:
+    """What the ledger reads of a compiled unit: port names and the last step's values."""
+
+    def __init__(self, name, in_names, out_names):
+        self.name, self.in_names, self.out_names = name, in_names, out_names
+        self.step_in = self.step_out = None
+
+
+@pytest.mark.parametrize("position", [True, False])
+def test_the_batch_booking_adds_what_step_by_step_booking_adds(position):
+    # The kernel's batches book n steps at once (EnergyLedger.step_many); they must add
+    # the same terms in the same order as n calls of step, to the last bit, and carry
+    # the last coupled values from one batch to the next.
+    rng = np.random.default_rng(7)
+    n, h = 300, 2.5e-5
+    absorber = _Held("a", ["x", "v", "R_load"], ["F", "P"])
+    vehicle = _Held("car", ["F_d"], ["z", "x_rel", "v_rel"])
+    index = {("car", "z"): 0, ("car", "x_rel"): 1, ("car", "v_rel"): 2}
+    bond = PowerBond("a", "car", "F_d", "v_rel", "x_rel" if position else None)
+    held_in = rng.normal(size=(n, 3))
+    held_out = rng.normal(size=(n, 2)) * 1e3
+    held_force = rng.normal(size=(n, 1)) * 1e3
+    after = np.cumsum(rng.normal(size=(n, 3)) * 1e-3, axis=0)
+    big = (ctypes.c_double * 3)(0.1, 2e-3, -0.05)  # the buffer at the start
+
+    one, many = (EnergyLedger([bond], {"a": absorber, "car": vehicle}, index)
+                 for _ in range(2))
+    one.start(big)
+    many.start(big)
+    for k in range(n):
+        absorber.step_in, absorber.step_out = list(held_in[k]), list(held_out[k])
+        vehicle.step_in = list(held_force[k])
+        big[:] = list(after[k])
+        one.step(h)
+    for rows in (slice(0, 128), slice(128, n)):
+        many.step_many(h, {"a": (held_in[rows], held_out[rows]), "car": (held_force[rows], None)},
+                       after[rows])
+    assert (one.E_abs, one.E_veh, one.R_abs) == (many.E_abs, many.E_veh, many.R_abs)
+    assert one.E_abs[0] != 0.0 and one.E_veh[0] != 0.0

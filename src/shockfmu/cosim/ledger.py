@@ -41,6 +41,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 __all__ = ["EnergyLedger", "LedgerReport", "PowerBond", "find_bonds"]
 
 
@@ -106,6 +108,54 @@ def find_bonds(system, interfaces):
     return bonds
 
 
+def _bond_energies(h, v_used, F_end, F_used, v0, v1, x0, x1, has_position):
+    """The energy one macro step books on each side of a bond (scalars or arrays of steps).
+
+    Absorber side ``F_end v_used h`` (its force after the step times the velocity
+    it held); vehicle side ``F_used (x1 - x0)``, or ``F_used (v0 + v1) h / 2``
+    without a position output.
+
+    Parameters
+    ----------
+    h : float
+        The step [s].
+    v_used, F_end : float or ndarray
+        Velocity the absorber held [m/s] and its force after the step [N].
+    F_used : float or ndarray
+        Force the vehicle held [N].
+    v0, v1, x0, x1 : float or ndarray
+        The vehicle's velocity [m/s] and position [m] before and after.
+    has_position : bool
+        Whether ``x0``, ``x1`` are outputs of the vehicle.
+
+    Returns
+    -------
+    tuple
+        ``(dE_absorber, dE_vehicle)`` [J].
+    """
+    de_a = F_end * v_used * h
+    de_v = F_used * (x1 - x0) if has_position else F_used * 0.5 * (v0 + v1) * h
+    return de_a, de_v
+
+
+def _running_sum(total, terms):
+    """``total`` plus ``terms`` added one after the other (as repeated ``+=`` adds them).
+
+    Parameters
+    ----------
+    total : float
+        The sum so far [J].
+    terms : numpy.ndarray
+        What to add [J].
+
+    Returns
+    -------
+    float
+        The new sum [J].
+    """
+    return float(np.cumsum(np.concatenate(([total], terms)))[-1])
+
+
 class EnergyLedger:
     """Accumulates the bond energies during a run (used by the master).
 
@@ -165,24 +215,47 @@ class EnergyLedger:
         big = self._big
         out = []
         for k, (au, iv, iF, vu, iFv, Jv, Jx) in enumerate(self._b):
-            v_used = au.step_in[iv]
-            F_end = au.step_out[iF]
-            F_used = vu.step_in[iFv]
-            v1 = big[Jv]
             v0, x0 = self._prev[k]
-            if Jx is not None:
-                x1 = big[Jx]
-                de_v = F_used * (x1 - x0)
-            else:
-                x1 = 0.0
-                de_v = F_used * 0.5 * (v0 + v1) * h
-            de_a = F_end * v_used * h
+            v1 = big[Jv]
+            x1 = big[Jx] if Jx is not None else 0.0
+            de_a, de_v = _bond_energies(h, au.step_in[iv], au.step_out[iF], vu.step_in[iFv],
+                                        v0, v1, x0, x1, Jx is not None)
             self.E_abs[k] += de_a
             self.E_veh[k] += de_v
             self.R_abs[k] += abs(de_a - de_v)
             self._prev[k] = (v1, x1)
             out.append((de_a, de_v))
         return out
+
+    def step_many(self, h, held, after):
+        """Book ``n`` macro steps of length ``h`` at once (the kernel's batches).
+
+        The same sums as ``n`` calls of :meth:`step`, added in the same order.
+
+        Parameters
+        ----------
+        h : float
+            The step [s].
+        held : dict
+            Unit name -> ``(inputs, outputs)``: arrays ``(n, n_in)`` of the
+            inputs held over each step and ``(n, n_out)`` of the outputs right
+            after it (:meth:`shockfmu.cosim.schemes.kernel.KernelSteps.held_values`)
+            [declared units].
+        after : numpy.ndarray
+            ``(n, len(buffer))``: the output buffer after each step [output units].
+        """
+        for k, (au, iv, iF, vu, iFv, Jv, Jx) in enumerate(self._b):
+            v0, x0 = self._prev[k]
+            v1 = after[:, Jv]
+            x1 = after[:, Jx] if Jx is not None else np.zeros(len(after))
+            de_a, de_v = _bond_energies(
+                h, held[au.name][0][:, iv], held[au.name][1][:, iF], held[vu.name][0][:, iFv],
+                np.concatenate(([v0], v1[:-1])), v1, np.concatenate(([x0], x1[:-1])), x1,
+                Jx is not None)
+            self.E_abs[k] = _running_sum(self.E_abs[k], de_a)
+            self.E_veh[k] = _running_sum(self.E_veh[k], de_v)
+            self.R_abs[k] = _running_sum(self.R_abs[k], np.abs(de_a - de_v))
+            self._prev[k] = (float(v1[-1]), float(x1[-1]))
 
     def snapshot(self):
         """The accumulated values (for rollback).

@@ -32,6 +32,7 @@ pointers.
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
 import time as _time
@@ -202,7 +203,8 @@ class Master:
         self.pool = pool
         self.graph = None
         self.instances = {}
-        self._stop = [False]  # set by request_stop (a list: the loops read it cheaply)
+        # Set by request_stop; a C int, which the kernel's batches read before each step.
+        self._stop = (ctypes.c_int * 1)()
 
     def request_stop(self):
         """Ask the current (or next) :meth:`run` to stop at the end of its current step.
@@ -211,7 +213,7 @@ class Master:
         reads before each step.  The run then returns a :class:`Result` of the
         steps done, marked partial; the flag is cleared when :meth:`run` returns.
         """
-        self._stop[0] = True
+        self._stop[0] = 1
 
     def run(self, stop_time=None, progress=True, recorder=None):
         """Run the system from the start time to ``stop_time``.
@@ -310,7 +312,7 @@ class Master:
             times, values = rec.arrays()
             ledger = plan.ledger.report(rec.first_last()) if plan.ledger is not None else None
         finally:
-            self._stop[0] = False
+            self._stop[0] = 0
             self._chunk = self._chunk_t = None
             bar.close()
             pool.close()
@@ -400,7 +402,25 @@ class Master:
         n = int(math.floor((t_end - t0) / h + 1e-9))
         last = t_end - (t0 + n * h)
         extra = 1 if last > 1e-9 * max(1.0, abs(t_end)) else 0
-        step = stepper.fixed_step() if isinstance(stepper, ExplicitStepper) else stepper.step
+        batch = stepper.batch(PROGRESS_EVERY) if isinstance(stepper, ExplicitStepper) else None
+        if batch is not None:
+            done = self._run_batches(plan, batch, t0, h, n, bar)
+        else:
+            done = self._run_steps(plan, stepper, t0, h, n, bar)
+        if extra and done == n:
+            if self._stop[0]:
+                self._stopped(t0 + n * h)
+            else:
+                stepper.step(t0 + n * h, last)
+                self._record(t_end)
+                done += 1
+                if plan.ledger is not None:
+                    plan.ledger.step(last)
+        bar.update(t0 + done * h if done <= n else t_end)
+        return done, 0
+
+    def _run_steps(self, plan, stepper, t0, h, n, bar):
+        """Steps ``0 .. n - 1`` one :meth:`step` call each; the number done."""
         ledger = plan.ledger
         big_np = plan.big_np
         stop = self._stop
@@ -408,36 +428,52 @@ class Master:
         size = len(chunk_t)
         i = self._chunk_n
         done = 0
-        for k in range(n):
-            t = t0 + k * h
-            if stop[0]:
-                self._stopped(t)
-                break
-            step(t, h)
-            chunk[i] = big_np
-            chunk_t[i] = t + h
-            i += 1
-            if i == size:
-                self._chunk_n = i
-                self._flush()
-                i = 0
-            done = k + 1
-            if ledger is not None:
-                ledger.step(h)
-            if k % PROGRESS_EVERY == 0:
-                bar.update(t + h)
-        self._chunk_n = i
-        if extra and done == n:
-            if stop[0]:
-                self._stopped(t0 + n * h)
-            else:
-                stepper.step(t0 + n * h, last)
-                self._record(t_end)
-                done += 1
+        try:
+            for k in range(n):
+                t = t0 + k * h
+                if stop[0]:
+                    self._stopped(t)
+                    break
+                stepper.step(t, h)
+                chunk[i] = big_np
+                chunk_t[i] = t + h
+                i += 1
+                if i == size:
+                    self._chunk_n = i
+                    self._flush()
+                    i = 0
+                done = k + 1
                 if ledger is not None:
-                    ledger.step(last)
-        bar.update(t0 + done * h if done <= n else t_end)
-        return done, 0
+                    ledger.step(h)
+                if k % PROGRESS_EVERY == 0:
+                    bar.update(t + h)
+        finally:
+            self._chunk_n = i
+        return done
+
+    def _run_batches(self, plan, batch, t0, h, n, bar):
+        """Steps ``0 .. n - 1`` in the kernel's batches, straight into the chunk; the number done."""
+        ledger = plan.ledger
+        stop = self._stop
+        chunk, chunk_t = self._chunk, self._chunk_t
+        size = len(chunk_t)
+        done = 0
+        while done < n:
+            if stop[0]:
+                self._stopped(t0 + done * h)
+                break
+            i = self._chunk_n
+            m = min(n - done, size - i, batch.capacity)
+            got = batch.run(t0, h, done, chunk[i:i + m], chunk_t[i:i + m], stop)
+            if ledger is not None and got:
+                ledger.step_many(h, batch.held_values(got), chunk[i:i + got])
+            self._chunk_n = i + got
+            done += got
+            if self._chunk_n == size:
+                self._flush()
+            batch.raise_failure()
+            bar.update(t0 + done * h)
+        return done
 
     def _run_adaptive(self, plan, explicit, t0, t_end, bar):
         """Adaptive steps until ``t_end`` or a stop request; ``(accepted, rejected, notes)``."""

@@ -13,15 +13,17 @@ One macro step ``t_k -> t_k + h``:
    inputs at ``t_{k+1}`` and algebraic loops solved
    (:meth:`shockfmu.cosim.plan.Plan.sweep`).
 
-With ``p = 0`` and no loop one ordered pass replaces the repeated sweep
-(:meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`); the pass calls the
-same kernels as the general step.
+With ``p = 0``, no loop and no rollback, a fixed-step run takes its steps in
+batches through the C kernel (:mod:`shockfmu.cosim.schemes.kernel`): the same
+FMI calls with the same values, one ordered pass replacing the repeated sweep
+(:meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`).
 """
 
 from __future__ import annotations
 
 from shockfmu.cosim.extrapolation import hold_weights
-from shockfmu.cosim.plan import RAMPED, WARNING
+from shockfmu.cosim.plan import RAMPED
+from shockfmu.cosim.schemes import kernel
 
 __all__ = ["ExplicitStepper"]
 
@@ -58,24 +60,30 @@ class ExplicitStepper:
         # order p > 0, which hold as order 0 until there is history.
         self.marks = any(u.ramp_earlier for u in plan.units)
         self.simple = self.p == 0 and not plan.loops and not self.marks
-        self.ft_order = plan.feedthrough_order() if self.simple else []
-        self._rows = None  # bound by simple_step's first call
-        self._ft_rows = None  # the feed-through pass, bound with _rows
-        self._in_rows = None  # Jacobi's input pass, bound with _rows
         if self.p:
             # Inputs held at the source's value because the extrapolation left their range.
             plan.stats.setdefault("extrapolation_held", 0)
 
-    def fixed_step(self):
-        """The step function of a fixed-step run: ``f(t, h)``.
+    def batch(self, capacity):
+        """The C kernel's batches of fixed steps for this plan, or None.
+
+        Parameters
+        ----------
+        capacity : int
+            The most steps of one batch.
 
         Returns
         -------
-        callable
-            :meth:`simple_step` when ``p = 0`` and there is no loop, else
-            :meth:`step`.
+        shockfmu.cosim.schemes.kernel.KernelSteps or None
+            None unless ``p = 0``, there is no loop, no ramped pair fed by an
+            earlier unit and no rollback (:attr:`simple`), or when the kernel
+            cannot be compiled here: then the run calls :meth:`step`.
         """
-        return self.simple_step if self.simple else self.step
+        function = kernel.library() if self.simple and self.plan.noset == 1 else None
+        if function is None:
+            return None
+        return kernel.KernelSteps(self.plan, self.jacobi, self.plan.feedthrough_order(),
+                                  function, capacity)
 
     # ------------------------------------------------------------- weights
     def weights(self, h):
@@ -244,104 +252,3 @@ class ExplicitStepper:
         finally:
             self.end = None
             plan.free_saved(saved)
-
-    def simple_step(self, t, h):
-        """:meth:`step` for ``p = 0`` without loops: one ordered pass, bound locally.
-
-        *Gauss-Seidel*: an input from a unit stepped earlier gets that unit's
-        new value before this unit steps, so the feed-through outputs of a
-        unit are consistent with such inputs after its step (no
-        ``ft_earlier`` refresh); those fed by later units are brought up to
-        date in one pass in :meth:`~shockfmu.cosim.plan.Plan.feedthrough_order`
-        at the end.  *Jacobi*: every input from ``t_k``, then every unit
-        steps, then the same pass.  This is the hot path: what
-        :meth:`~shockfmu.cosim.plan.Unit.take`,
-        :meth:`~shockfmu.cosim.plan.Plan.set_inputs` and
-        :meth:`~shockfmu.cosim.plan.Plan.step_unit` do, with every look-up
-        bound once (``tests/cosim/test_master_schemes.py`` compares it with
-        :meth:`step`).
-
-        Parameters
-        ----------
-        t : float
-            Start of the step [s].
-        h : float
-            Step size [s].
-        """
-        big = self.plan.big
-        rows = self._rows
-        if rows is None:
-            rows = self._rows = self._bind()
-        ft_rows = self._ft_rows
-        jacobi = self.jacobi
-        for u, c, set_real, in_vr, n_in, inp, links in self._in_rows if jacobi else ():
-            if set_real is not None:  # Jacobi: every input from t_k first
-                changed = False
-                for i, J, factor, offset in links:
-                    val = big[J] * factor + offset  # Connection.apply
-                    if val != inp[i]:
-                        inp[i] = val
-                        changed = True
-                if changed:
-                    st = set_real(c, in_vr, n_in, inp)
-                    if st > WARNING:
-                        raise u.inst.fail("fmi2SetReal", st, t)
-        for u, c, set_real, in_vr, n_in, inp, links, do_step, get_real, out_vr, n_out, out, \
-                keep in rows:
-            if set_real is not None and not jacobi:  # Gauss-Seidel: just before the step
-                changed = False
-                for i, J, factor, offset in links:
-                    val = big[J] * factor + offset
-                    if val != inp[i]:
-                        inp[i] = val
-                        changed = True
-                if changed:
-                    st = set_real(c, in_vr, n_in, inp)
-                    if st > WARNING:
-                        raise u.inst.fail("fmi2SetReal", st, t)
-            st = do_step(c, t, h, 1)
-            if st > WARNING:
-                raise u.inst.fail("fmi2DoStep", st, t)
-            if get_real is not None:
-                st = get_real(c, out_vr, n_out, out)
-                if st > WARNING:
-                    raise u.inst.fail("fmi2GetReal", st, t + h)
-            if keep:
-                u.remember_step()
-        # The feed-through pass: Plan.refresh of each unit's feed-through inputs.
-        t1 = t + h
-        for u, c, set_real, in_vr, n_in, inp, links, get_real, out_vr, n_out, out in ft_rows:
-            changed = False
-            for i, J, factor, offset in links:
-                val = big[J] * factor + offset
-                if val != inp[i]:
-                    inp[i] = val
-                    changed = True
-            if changed:
-                st = set_real(c, in_vr, n_in, inp)
-                if st > WARNING:
-                    raise u.inst.fail("fmi2SetReal", st, t1)
-                if get_real is not None:
-                    st = get_real(c, out_vr, n_out, out)
-                    if st > WARNING:
-                        raise u.inst.fail("fmi2GetReal", st, t1)
-
-    def _bind(self):
-        """Per unit, what :meth:`simple_step` uses, bound once; also binds the feed-through pass."""
-        if self.plan.noset != 1:
-            raise RuntimeError("simple_step is for runs that never roll back")
-
-        def links(conns):
-            return [(c.i, c.J, c.factor, c.offset) for c in conns]
-
-        # The counts as c_size_t: Unit.set_real/get_real are untyped pointers.
-        self._ft_rows = [(u, u.c, u.set_real, u.in_vr, u.c_n_in, u.inp, links(u.ft_conns),
-                          u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out)
-                         for u in self.ft_order]
-        rows = [(u, u.c, u.set_real if u.n_in else None, u.in_vr, u.c_n_in, u.inp,
-                 links(u.conns), u.do_step,
-                 u.get_real if u.n_out else None, u.out_vr, u.c_n_out, u.out, u.keep)
-                for u in self.plan.units]
-        self._in_rows = [r[:7] for r in rows]  # Jacobi's input pass
-        return rows
-

@@ -224,9 +224,12 @@ def check():
 
     compiler = find_c_compiler()
     if compiler is None:
-        problems.append("no C compiler (set CC or install cc/gcc/clang): the C test host cannot be built")
+        problems.append("no C compiler (set CC or install cc/gcc/clang): the C test host, the C "
+                        "quarter car and the FMU front cannot be built, and the master takes "
+                        "its fixed steps in Python (the same results, slower)")
     else:
-        oks.append(f"C compiler for the test host: {shlex.join(compiler)}")
+        oks.append(f"C compiler for the test host, the C quarter car, the FMU front and the "
+                   f"master's step kernel: {shlex.join(compiler)}")
 
     try:
         _, version = _module_version("libcosimpy")

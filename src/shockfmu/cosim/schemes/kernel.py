@@ -141,7 +141,6 @@ class KernelSteps:
     def __init__(self, plan, jacobi, ft_order, function, capacity):
         if plan.noset != 1:
             raise RuntimeError("the kernel is for runs that never roll back")
-        self.plan = plan
         self.function = function
         self.capacity = int(capacity)
         units = plan.units
@@ -149,15 +148,15 @@ class KernelSteps:
         self._keep = []  # ctypes objects the tables point into
         table = (_Unit * max(len(units), 1))()
         width = 0
-        self.held_of = {}  # unit name -> (first input column, first output column)
+        self.held_of = {}  # unit name -> its columns: first input, first output, end
         for k, u in enumerate(units):
             links, ft = _links(u.conns), _links(u.ft_conns)
             self._keep += [links, ft]
             held = -1
             if u.keep:
                 held = width
-                self.held_of[u.name] = (width, width + u.n_in)
                 width += u.n_in + u.n_out
+                self.held_of[u.name] = (held, held + u.n_in, width)
             table[k] = _Unit(
                 u.c.value, _address(u.set_real), _address(u.get_real), _address(u.do_step),
                 ctypes.addressof(u.in_vr), u.n_in, ctypes.addressof(u.inp),
@@ -222,12 +221,8 @@ class KernelSteps:
             inputs held over each step and ``(n, n_out)`` of the outputs
             right after it [declared units].
         """
-        out = {}
-        for u in self._units:
-            if u.name in self.held_of:
-                i0, o0 = self.held_of[u.name]
-                out[u.name] = (self.held[:n, i0:o0], self.held[:n, o0:o0 + u.n_out])
-        return out
+        return {name: (self.held[:n, i0:o0], self.held[:n, o0:end])
+                for name, (i0, o0, end) in self.held_of.items()}
 
     def raise_failure(self):
         """Raise the unit's :class:`~shockfmu.cosim.fmi.FMIStatusError` if a call failed."""

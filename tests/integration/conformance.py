@@ -144,7 +144,10 @@ def run_ecos(ssp, system, exe, stop_time=None):
              "--stepSize", repr(system.step_size), "--logLevel", "err",
              # every parameter set of a shipped system bears the system's name
              "--parameterSet", system.name],
-            cwd=tmp, env={"PATH": "/usr/bin:/bin"}, capture_output=True, text=True, timeout=600)
+            # TMPDIR: ecos unpacks the archive into a folder of its own there and leaves
+            # it behind (1.6 MB a run); inside ``tmp`` it goes with it.
+            cwd=tmp, env={"PATH": "/usr/bin:/bin", "TMPDIR": tmp}, capture_output=True,
+            text=True, timeout=600)
         csvs = list(Path(tmp).glob("*.csv"))
         if proc.returncode != 0 or not csvs:
             raise RuntimeError(f"ecos failed on {ssp} (rc {proc.returncode}): "

@@ -43,14 +43,12 @@ import time
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
+from shockfmu.scenarios.output_lock import OutputLock
 
 __all__ = ["MAX_STEPS", "OutputLock", "build_parser", "main"]
 
 #: Most communication steps a run may have; beyond it the run is refused.
 MAX_STEPS = 10**9
-
-_LOCK_NAME = ".shockfmu-cosim.lock"
-
 
 def _param(item):
     name, sep, value = item.partition("=")
@@ -147,104 +145,6 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--timings", action="store_true",
                     help="print the wall time of each phase on stderr")
     return ap
-
-
-class OutputLock:
-    """Exclusive use of an output folder by one run (an advisory lock on a file in it).
-
-    The lock is released when the process ends, however it ends, so a run
-    killed with SIGKILL leaves nothing to clean up.
-
-    Parameters
-    ----------
-    folder : path-like
-        The output folder (created when missing).
-
-    Raises
-    ------
-    ShockFMUError
-        When ``folder`` is a file, cannot be created or written, or another
-        run holds it.
-    """
-
-    def __init__(self, folder):
-        self.folder = Path(folder)
-        self._fd = None
-        f = self.folder
-        if f.exists() and not f.is_dir():
-            raise ShockFMUError(f"--out {f}: is a file, not a folder")
-        try:
-            f.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ShockFMUError(f"--out {f}: cannot create the folder ({exc.strerror})") from None
-        path = f / _LOCK_NAME
-        try:
-            self._fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as exc:
-            raise ShockFMUError(f"--out {f}: the folder is not writable ({exc.strerror})") \
-                from None
-        if not self._lock():
-            try:
-                os.lseek(self._fd, 0, os.SEEK_SET)
-                holder = os.read(self._fd, 64).decode("ascii", "replace").strip()
-            except OSError:
-                holder = ""
-            os.close(self._fd)
-            self._fd = None
-            who = f" (pid {holder})" if holder.isdigit() else ""
-            raise ShockFMUError(
-                f"--out {f}: another shockfmu cosim run{who} is writing to this folder; "
-                "wait for it to finish or choose another --out")
-        os.ftruncate(self._fd, 0)
-        os.lseek(self._fd, 0, os.SEEK_SET)
-        os.write(self._fd, str(os.getpid()).encode("ascii"))
-        probe = f / f".write-test-{os.getpid()}"
-        try:
-            probe.write_bytes(b"")
-            probe.unlink()
-        except OSError as exc:
-            self.release()
-            raise ShockFMUError(f"--out {f}: the folder is not writable ({exc.strerror})") \
-                from None
-
-    def _lock(self):
-        try:
-            import fcntl
-        except ImportError:  # Windows
-            import msvcrt
-
-            try:
-                msvcrt.locking(self._fd, msvcrt.LK_NBLCK, 1)
-            except OSError:
-                return False
-            return True
-        try:
-            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            return False
-        return True
-
-    def release(self):
-        """Give the folder free (the lock file stays; it is empty of meaning without a lock)."""
-        if self._fd is not None:
-            with _suppress_os_error():
-                os.ftruncate(self._fd, 0)
-            os.close(self._fd)  # closing the descriptor drops the lock
-            self._fd = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.release()
-
-
-class _suppress_os_error:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, typ, exc, tb):
-        return typ is not None and issubclass(typ, OSError)
 
 
 def _load(args, workdir):

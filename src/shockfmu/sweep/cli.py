@@ -11,12 +11,22 @@ does not hold yet (all of them the first time) on a local cluster of ``N``
 worker processes (default: the CPUs available), or on the dask cluster whose
 scheduler is at ``ADDRESS``; then it draws the plots.  The second form only
 draws them: ``DIR/pareto.png``, ``DIR/parameters.png`` and ``DIR/best.md``.
+
+Ctrl-C (SIGINT) or SIGTERM (a batch scheduler's time limit, ``kill``) stops the
+sweep the same way: the runs in flight are cancelled, every finished run is
+merged into ``DIR/runs.parquet``, the local cluster is closed, and the exit
+status is 130 or 143; the same command then runs the rest.  A second SIGTERM
+while that happens is ignored, so the finished runs are merged.  One sweep at a
+time writes to a folder: a second one on the same ``--out`` stops with a
+message that names the first one's process (:mod:`shockfmu.scenarios.output_lock`).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
@@ -73,13 +83,44 @@ def main(argv=None):
     -------
     int
         0 when every run succeeded, 1 when some failed or the sweep could not
-        run, 2 for invalid arguments, 130 when interrupted (Ctrl-C).
+        run, 2 for invalid arguments, 130 when interrupted (Ctrl-C), 143 when
+        ended by SIGTERM.
     """
     ap = build_parser()
     try:
         args = ap.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    terminated = []
+
+    def on_sigterm(signum, frame):
+        # The sweep's Ctrl-C path (run_sweep cancels, merges and closes); once only, so a
+        # second SIGTERM cannot cut that short.
+        if not terminated:
+            terminated.append(signum)
+            raise KeyboardInterrupt
+
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        status = _main(ap, args)
+    except KeyboardInterrupt:  # before or after the runs (run_sweep handles it during them)
+        print("interrupted", file=sys.stderr)
+        status = INTERRUPTED
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+    if status == INTERRUPTED:
+        return 128 + (terminated[0] if terminated else signal.SIGINT)
+    return status
+
+
+#: what :func:`_main` returns for an interrupted sweep (:func:`main` makes it 130 or 143)
+INTERRUPTED = 130
+
+
+def _main(ap, args):
     try:
         if args.plot is not None:
             if args.sweep is not None:
@@ -100,6 +141,7 @@ def main(argv=None):
             print("shockfmu sweep: --workers sizes the local cluster; an existing cluster "
                   "(--scheduler) has its own workers", file=sys.stderr)
             return 2
+        from shockfmu.scenarios.output_lock import OutputLock
         from shockfmu.sweep.run import check_scheduler, run_sweep
         from shockfmu.sweep.spec import load_sweep
 
@@ -109,25 +151,23 @@ def main(argv=None):
         out = args.out if args.out is not None else Path("out/sweep") / spec.name
         print(f"sweep {spec.name}: {len(spec.runs())} runs of {spec.system.name} "
               f"({spec.stop_time:g} s at {spec.step:g} s), results in {out}", flush=True)
-        outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
-                            progress=not args.no_progress, retry_failed=args.retry_failed)
-        print(outcome.format())
-        if outcome.interrupted:
-            print("interrupted: every finished run is kept; run the same command again to "
-                  "run the rest", file=sys.stderr)
-            return 130
-        if not args.no_plots and outcome.results is not None:
-            try:
-                _plot(out)
-            except ShockFMUError as exc:
-                print(f"shockfmu sweep: no plots: {exc}", file=sys.stderr)
+        with OutputLock(out, holder="shockfmu sweep"):
+            outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
+                                progress=not args.no_progress, retry_failed=args.retry_failed)
+            print(outcome.format())
+            if outcome.interrupted:
+                print("interrupted: every finished run is kept; run the same command again "
+                      "to run the rest", file=sys.stderr)
+                return INTERRUPTED
+            if not args.no_plots and outcome.results is not None:
+                try:
+                    _plot(out)
+                except ShockFMUError as exc:
+                    print(f"shockfmu sweep: no plots: {exc}", file=sys.stderr)
         return 1 if outcome.failed else 0
     except ShockFMUError as exc:
         print(f"shockfmu sweep: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":

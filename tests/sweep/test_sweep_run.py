@@ -1,4 +1,5 @@
-"""Sweeps on dask: the smoke sweep, a killed worker, 1 against 2 workers, failed runs.
+"""Sweeps on dask: the smoke sweep, a killed worker, 1 against 2 workers, failed runs,
+the time limit of a run.
 
 Every cluster binds to 127.0.0.1 and is closed by the end of its test.
 """
@@ -192,3 +193,34 @@ def test_kept_fmus_are_unpacked_within_the_archive_budget(tmp_path, monkeypatch)
     monkeypatch.setitem(run_mod._KEPT, "bytes", 0)
     assert plugin.run(r.index, r.run_id, r.values, r.start_values)["status"] == "ok"
     assert run_mod._KEPT["bytes"] > 0
+
+
+def test_a_run_beyond_its_time_limit_is_a_failed_row_and_a_rerun_without_it_completes(
+        tmp_path, capsys):
+    # Before: no limit; one slow point (a stiff parameter, a tiny internal substep) held
+    # its worker for as long as it took.
+    text = SMOKE.read_text().replace('"../quarter_car_mmr.ssd"',
+                                     f'"{(ROOT / "ssp" / "quarter_car_mmr.ssd").as_posix()}"')
+    text = text.replace("values = [5, 20, 80]", "values = [20]")
+    limited = text.replace("stop_time = 2.0", "stop_time = 30.0\ntime_limit = 0.05")
+    path = tmp_path / "limited.toml"
+    path.write_text(limited)
+    out = tmp_path / "out"
+    assert sweep_main([str(path), "--workers", "2", "--out", str(out), "--no-progress",
+                       "--no-plots"]) == 1
+    rows = read_runs(out).to_pylist()
+    assert len(rows) == 4 and {r["status"] for r in rows} == {"failed"}
+    for r in rows:
+        assert r["error"].startswith("CouplingError: time_limit = 0.05 s of wall time per run "
+                                     "reached: stopped at t = "), r["error"]
+        assert r["error"].endswith(" of 30 s")
+        # stopped, not run to the end: 30 s of road take some seconds on any machine
+        assert float(r["error"].split("t = ")[1].split(" s")[0]) < 30.0
+    assert "4 runs (0 ok, 4 failed)" in capsys.readouterr().out
+    # The limit is not part of the fingerprint: without it, --retry-failed runs them into
+    # the same folder.
+    path.write_text(text.replace("stop_time = 2.0", "stop_time = 30.0"))
+    assert sweep_main([str(path), "--workers", "2", "--out", str(out), "--no-progress",
+                       "--no-plots", "--retry-failed"]) == 0
+    rows = read_runs(out).to_pylist()
+    assert len(rows) == 4 and {r["status"] for r in rows} == {"ok"}

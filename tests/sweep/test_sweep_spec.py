@@ -103,6 +103,8 @@ seed = 4
      'samples = 4\n', "seed = None"),
     ('metrics = ["P_avg", "power"]\n', "unknown metrics ['power']"),
     ('stop = 3\n', "unknown keys ['stop']"),
+    ('time_limit = -1\n', "time_limit = -1 s: must be a number > 0 (wall time per run)"),
+    ('time_limit = "1 h"\n', "time_limit = '1 h' s: must be a number > 0"),
 ])
 def test_bad_sweep_files_name_the_problem(tmp_path, body, message):
     with pytest.raises(ParameterError) as err:

@@ -43,7 +43,8 @@ _NAN = float("nan")
 _POOL = {}  # "class": the FMU pool that keeps extracted FMUs, made on first use
 
 
-def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=True):
+def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=True,
+                 time_limit=None):
     """Run one co-simulation of ``system`` and return its summary metrics.
 
     Parameters
@@ -60,12 +61,20 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
         Keep each FMU extracted (and its Python slave code imported) in this
         process for the next run, instead of extracting it again (the master
         is given a pool that keeps the extraction).
+    time_limit : float, optional
+        Wall time the run may take [s]: beyond it the run stops at the end of
+        its current step (:meth:`~shockfmu.cosim.master.Master.request_stop`).
 
     Returns
     -------
     dict
         Every metric of :data:`shockfmu.sweep.spec.METRICS` (NaN when the
         system has no such signal).
+
+    Raises
+    ------
+    CouplingError
+        When the run reached ``time_limit`` (the message says where it stopped).
     """
     from shockfmu.cosim.fmi import FMUPool
     from shockfmu.cosim.master import Master
@@ -94,7 +103,23 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
 
             _POOL["class"] = ReusingPool
         pool = _POOL["class"]()
-    result = Master(system, step=step, pool=pool, **options).run(stop_time, progress=False)
+    master = Master(system, step=step, pool=pool, **options)
+    timer = None
+    if time_limit is not None:
+        timer = threading.Timer(time_limit, master.request_stop)
+        timer.daemon = True
+        timer.start()
+    try:
+        result = master.run(stop_time, progress=False)
+    finally:
+        if timer is not None:
+            timer.cancel()
+    if result.partial:  # only the timer asks this master to stop
+        from shockfmu.errors import CouplingError
+
+        where = result.partial.partition(";")[0].replace("interrupted", "stopped", 1)
+        raise CouplingError(f"time_limit = {time_limit:g} s of wall time per run reached: "
+                            f"{where}")
     s = result.summary(settle=settle, static_load=static_tire_load)
 
     def largest(values):
@@ -171,6 +196,7 @@ class SweepPlugin(WorkerPlugin):
         self.system = system
         self.stop_time, self.step, self.settle = spec.stop_time, spec.step, spec.settle
         self.options = dict(spec.options)
+        self.time_limit = spec.time_limit
         self.metrics = list(spec.metrics)
         self.blobs = {}
         for c in system.components:
@@ -242,7 +268,7 @@ class SweepPlugin(WorkerPlugin):
             try:
                 system = _set_start_values(copy.deepcopy(self.worker_system), start_values)
                 metrics = run_scenario(system, self.stop_time, self.step, self.settle,
-                                       self.options)
+                                       self.options, time_limit=self.time_limit)
                 row.update({m: metrics[m] for m in self.metrics}, status="ok", error=None)
             except Exception as exc:  # a failing run is a row, not the end of the sweep
                 row.update({m: None for m in self.metrics}, status="failed",

@@ -9,6 +9,7 @@
     step = 2e-3                           # [s] communication step
     settle = 1.0                          # [s] left out of the RMS figures
     metrics = ["P_avg", "a_w", "tire_load", "x_rms"]
+    time_limit = 600                      # [s] of wall time per run (optional)
 
     [fixed]                               # start values shared by every run
     "road.seed" = 3
@@ -39,6 +40,11 @@ Runs are the Cartesian product of the listed parameters, crossed with the
 ``unit`` and converted to the unit the FMU declares for the variable (SI).
 A parameter marked ``condition = true`` is an operating condition (speed,
 road class, road seed): the plots average a design's metrics over them.
+
+A run still going after ``time_limit`` seconds of wall time stops at the end
+of its current step and is a failed row that says so; the limit is not part of
+the sweep's fingerprint, so a rerun with a larger one and ``--retry-failed``
+runs those again into the same folder.
 
 Each run has a stable ``run_id``: a hash of the start values it sets (swept
 and fixed, in the FMU's units), so the same point has the same id in every
@@ -165,6 +171,8 @@ class SweepSpec:
     seed : int
     options : dict
         Master options (``algorithm``, ``coupling``).
+    time_limit : float or None
+        Wall time a run may take [s]; ``None``: no limit.
     """
 
     path: Path
@@ -180,6 +188,7 @@ class SweepSpec:
     samples: int = 0
     seed: int = 0
     options: dict = field(default_factory=dict)
+    time_limit: float | None = None
 
     def runs(self):
         """The runs of the sweep, in a fixed order.
@@ -211,7 +220,8 @@ class SweepSpec:
         dict
             System file hash, FMU build stamps, times, fixed values, options.
             The parameter lists are not part of it: extending a list and
-            rerunning adds the new points.
+            rerunning adds the new points. Nor is ``time_limit``: it changes
+            which runs end, not what a finished run computes.
         """
         return {"system_sha256": hashlib.sha256(self.system.read_bytes()).hexdigest(),
                 "fmus": _fmu_stamps(self.system),
@@ -295,7 +305,7 @@ def load_sweep(path):
                         "parameters, sampling)")
     sw = doc.get("sweep", {})
     unknown = set(sw) - {"name", "system", "stop_time", "step", "settle", "metrics",
-                         "algorithm", "coupling"}
+                         "algorithm", "coupling", "time_limit"}
     if unknown:
         problems.append(f"{where} [sweep]: unknown keys {sorted(unknown)}")
     system_path = None
@@ -330,6 +340,13 @@ def load_sweep(path):
     if bad:
         problems.append(f"{where} [sweep]: unknown metrics {bad} (known: {', '.join(METRICS)})")
     options = {k: sw[k] for k in ("algorithm", "coupling") if k in sw}
+    time_limit = sw.get("time_limit")
+    if time_limit is not None and (not isinstance(time_limit, (int, float))
+                                   or isinstance(time_limit, bool)
+                                   or not math.isfinite(time_limit) or time_limit <= 0):
+        problems.append(f"{where} [sweep]: time_limit = {time_limit!r} s: must be a number > 0 "
+                        "(wall time per run)")
+        time_limit = None
 
     system = None
     if system_path is not None:
@@ -390,7 +407,8 @@ def load_sweep(path):
     return SweepSpec(path=path, name=str(sw.get("name", path.stem)), system=system_path,
                      stop_time=times["stop_time"], step=times["step"], settle=times["settle"],
                      metrics=list(metrics), fixed=fixed, parameters=params, method=method,
-                     samples=samples, seed=seed, options=options)
+                     samples=samples, seed=seed, options=options,
+                     time_limit=None if time_limit is None else float(time_limit))
 
 
 def ensure_fmus(system):

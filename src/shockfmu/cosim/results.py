@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from shockfmu.errors import ParameterError
+from shockfmu.outputs import temp_path
 from shockfmu.cosim.iso2631 import WK, WkFilter
 
 __all__ = ["BOND_MISMATCH_LIMIT", "CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result",
@@ -332,20 +333,6 @@ def _csv_header(names, units):
     return ",".join(["time [s]"] + [f"{n} [{_unit_label(units.get(n))}]" for n in names])
 
 
-def _temp_path(path):
-    """A temporary file next to ``path`` (same folder, so renaming it is atomic)."""
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the result is not
-    finally:
-        os.close(fd)
-    return Path(tmp)
-
-
 class CsvWriter:
     """Rows of a run to a CSV file, chunk by chunk, thinned to every ``every``-th.
 
@@ -373,7 +360,7 @@ class CsvWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.every = every
-        self._tmp = _temp_path(self.path)
+        self._tmp = temp_path(self.path)
         self._file = open(self._tmp, "w", encoding="utf-8", newline="\n")  # noqa: SIM115
         self._file.write(_csv_header(names, units) + "\n")
         self._row = ",".join([self._FMT] * (len(names) + 1)) + "\n"
@@ -1216,7 +1203,7 @@ def plot_result(result, out_dir, prefix="cosim"):
     if result.partial:
         title += f" (partial: {result.partial.partition(';')[0]})"
     path = out_dir / f"{prefix}_signals.png"
-    tmp = _temp_path(path)
+    tmp = temp_path(path)
     try:
         _render_png(tmp, title, panels, t, span)
         os.replace(tmp, path)

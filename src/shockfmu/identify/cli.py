@@ -4,16 +4,26 @@
 [--set NAME=VALUE ...]`` fits the baseline, ranks the effects, writes
 ``report.json``, ``report.html`` and ``<variant>.ssv`` into ``DIR`` and prints
 a short verdict. Exit status 0 on success, 2 on unusable data or options.
+
+One identification at a time writes to a folder: a second one on the same
+``--out`` stops at once with a message that names the first one's process, so
+a ``report.json`` and a ``.ssv`` in one folder always come from the same fit.
+Every file is written under a temporary name and renamed when complete.
+Ctrl-C or SIGTERM ends the identification with a message instead of a
+traceback (exit status 130 or 143); the report is written only at the end, so
+an earlier report in the folder stays as it was.
 """
 
 import argparse
 import math
 import os
+import signal
 import sys
 import tempfile
 
 from shockfmu.errors import ShockFMUError
 from shockfmu.identify.data import VARIANTS
+from shockfmu.outputs import OutputLock, sigterm_as_interrupt
 
 
 def build_parser(prog="shockfmu identify"):
@@ -70,7 +80,8 @@ def main(argv=None):
     Returns
     -------
     int
-        Exit status (0 success, 2 refused input).
+        Exit status (0 success, 2 refused input or a folder in use, 130 Ctrl-C, 143
+        SIGTERM).
     """
     from shockfmu.identify import identify
 
@@ -96,12 +107,18 @@ def main(argv=None):
     if problem:
         print(f"error: --out {args.out!r}: {problem}", file=sys.stderr)
         return 2
-    try:
-        rep = identify(args.data, variant=args.variant, out=args.out, penalty=args.penalty,
-                       **overrides)
-    except ShockFMUError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    with sigterm_as_interrupt() as terminated:
+        try:
+            with OutputLock(args.out, holder="shockfmu identify"):
+                rep = identify(args.data, variant=args.variant, out=args.out,
+                               penalty=args.penalty, **overrides)
+        except ShockFMUError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("interrupted: the identification did not finish; no new report was "
+                  f"written to {args.out}", file=sys.stderr)
+            return 128 + (terminated[0] if terminated else signal.SIGINT)
     for w in rep.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(rep.summary())

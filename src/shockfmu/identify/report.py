@@ -25,6 +25,7 @@ best first; ``none`` marks the point below which no effect pays. A reduction
 is ``1 - NRMSE_extended / NRMSE_baseline``.
 """
 
+import contextlib
 import html
 import json
 import os
@@ -36,6 +37,7 @@ from shockfmu.identify.fit import measured, train_masks
 from shockfmu.identify.models import SAMPLED
 from shockfmu.identify.rank import concentration, describe_concentration
 from shockfmu.identify.ssv import write_ssv
+from shockfmu.outputs import replaced_atomically
 
 
 def _clean(d):
@@ -191,15 +193,22 @@ class Report:
             Output folder (created if needed).
         """
         os.makedirs(out, exist_ok=True)
-        with open(os.path.join(out, "report.json"), "w") as fh:
-            json.dump(self.to_dict(), fh, indent=1)
-        params, inputs = self.fmu_parameters("extended")
-        params.update(inputs)
-        write_ssv(os.path.join(out, f"{self.variant}.ssv"), params, self.variant,
-                  name=f"identified {self.variant}: baseline"
-                  + "".join(f" + {e}" for e in self.effects))
-        plots = self._plots(out)
-        self._html(out, plots)
+        # Every file under a temporary name first; all are renamed together once all are
+        # complete, so an interrupted write leaves the previous report whole, and the
+        # report and the .ssv in the folder come from the same fit.
+        with contextlib.ExitStack() as stack:
+            def place(name):
+                return stack.enter_context(replaced_atomically(os.path.join(out, name)))
+
+            with open(place("report.json"), "w") as fh:
+                json.dump(self.to_dict(), fh, indent=1)
+            params, inputs = self.fmu_parameters("extended")
+            params.update(inputs)
+            write_ssv(place(f"{self.variant}.ssv"), params, self.variant,
+                      name=f"identified {self.variant}: baseline"
+                      + "".join(f" + {e}" for e in self.effects))
+            plots = self._plots(place)
+            self._html(place, plots)
 
     def _series(self):
         """Held-out-style predictions (training fit, all samples) of baseline and extended."""
@@ -207,7 +216,7 @@ class Report:
         return (_by_channel(c["baseline"]["preds"], self.records),
                 _by_channel(c["extended"]["preds"], self.records))
 
-    def _plots(self, out):
+    def _plots(self, place):
         import matplotlib
 
         matplotlib.use("Agg")
@@ -264,12 +273,12 @@ class Report:
                 ax[1, 1].legend(fontsize=8)
                 fig.tight_layout()
                 fn = f"plot_{i}_{label}.png"
-                fig.savefig(os.path.join(out, fn), dpi=90)
+                fig.savefig(place(fn), dpi=90, format="png")
                 plt.close(fig)
                 files.append((r.name, label, fn))
         return files
 
-    def _html(self, out, plots):
+    def _html(self, place, plots):
         d = self.to_dict()
         e = html.escape
         conc = concentration(self.records, self._series()[0], self.ctx)
@@ -310,8 +319,7 @@ vertical-align:top;font-size:90%}}</style></head><body>
 <h2>Plots</h2>{imgs}
 </body></html>
 """
-        with open(os.path.join(out, "report.html"), "w") as fh:
-            fh.write(page)
+        place("report.html").write_text(page)
 
 
 def phase_lag(records, preds, f_dom):

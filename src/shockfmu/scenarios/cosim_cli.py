@@ -43,7 +43,7 @@ import time
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
-from shockfmu.scenarios.output_lock import OutputLock
+from shockfmu.outputs import OutputLock, replaced_atomically
 
 __all__ = ["MAX_STEPS", "OutputLock", "build_parser", "main"]
 
@@ -246,14 +246,8 @@ def main(argv=None, interrupted=None):
 
 
 def _atomic_write_text(path, text):
-    from shockfmu.cosim.results import _temp_path
-
-    tmp = _temp_path(path)
-    try:
+    with replaced_atomically(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _check_run(args, system, master):

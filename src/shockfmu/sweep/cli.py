@@ -18,7 +18,7 @@ merged into ``DIR/runs.parquet``, the local cluster is closed, and the exit
 status is 130 or 143; the same command then runs the rest.  A second SIGTERM
 while that happens is ignored, so the finished runs are merged.  One sweep at a
 time writes to a folder: a second one on the same ``--out`` stops with a
-message that names the first one's process (:mod:`shockfmu.scenarios.output_lock`).
+message that names the first one's process (:mod:`shockfmu.outputs`).
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import threading
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
+from shockfmu.outputs import OutputLock, sigterm_as_interrupt
 
 __all__ = ["build_parser", "main"]
 
@@ -91,26 +91,13 @@ def main(argv=None):
         args = ap.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    terminated = []
-
-    def on_sigterm(signum, frame):
-        # The sweep's Ctrl-C path (run_sweep cancels, merges and closes); once only, so a
-        # second SIGTERM cannot cut that short.
-        if not terminated:
-            terminated.append(signum)
-            raise KeyboardInterrupt
-
-    old = None
-    if threading.current_thread() is threading.main_thread():
-        old = signal.signal(signal.SIGTERM, on_sigterm)
-    try:
-        status = _main(ap, args)
-    except KeyboardInterrupt:  # before or after the runs (run_sweep handles it during them)
-        print("interrupted", file=sys.stderr)
-        status = INTERRUPTED
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
+    # SIGTERM takes the sweep's Ctrl-C path (run_sweep cancels, merges and closes).
+    with sigterm_as_interrupt() as terminated:
+        try:
+            status = _main(ap, args)
+        except KeyboardInterrupt:  # before or after the runs (run_sweep handles it in them)
+            print("interrupted", file=sys.stderr)
+            status = INTERRUPTED
     if status == INTERRUPTED:
         return 128 + (terminated[0] if terminated else signal.SIGINT)
     return status
@@ -141,7 +128,6 @@ def _main(ap, args):
             print("shockfmu sweep: --workers sizes the local cluster; an existing cluster "
                   "(--scheduler) has its own workers", file=sys.stderr)
             return 2
-        from shockfmu.scenarios.output_lock import OutputLock
         from shockfmu.sweep.run import check_scheduler, run_sweep
         from shockfmu.sweep.spec import load_sweep
 

@@ -1,11 +1,16 @@
-"""One writer per output folder: an advisory lock that ``shockfmu cosim`` and ``shockfmu sweep`` take.
+"""What every command that writes an output folder shares: one writer, whole files, signals.
 
-A second command on the same ``--out`` stops with a message that names the
-folder and the process holding it, before it writes anything, instead of
-mixing its files with the first one's. The lock is an ``flock`` on a file in
-the folder (``msvcrt.locking`` on Windows), so the operating system drops it when
-the process ends, however it ends: a run killed with SIGKILL leaves nothing to
-clean up.
+* :class:`OutputLock`: one command per output folder. A second ``shockfmu cosim``,
+  ``sweep`` or ``identify`` on the same ``--out`` stops with a message that names the
+  folder and the process holding it, before it writes anything, instead of mixing its
+  files with the first one's. The lock is an ``flock`` on a file in the folder
+  (``msvcrt.locking`` on Windows), so the operating system drops it when the process
+  ends, however it ends: a run killed with SIGKILL leaves nothing to clean up.
+* :func:`replaced_atomically`: a file is written under a temporary name in its folder
+  and renamed when complete, so a reader never sees half of it and an interrupted
+  write leaves the previous file.
+* :func:`sigterm_as_interrupt`: SIGTERM (a batch scheduler's time limit, ``kill``)
+  takes the command's Ctrl-C path, once.
 
 Examples
 --------
@@ -18,16 +23,104 @@ Examples
 ...         print(str(exc).split(": ", 1)[1].split(" (pid")[0])
 another shockfmu sweep
 >>> OutputLock(folder, holder="shockfmu sweep").release()  # free again
+>>> target = Path(folder) / "a.txt"
+>>> with replaced_atomically(target) as tmp:
+...     _ = tmp.write_text("complete")
+>>> target.read_text(), sorted(p.name for p in Path(folder).iterdir() if p.suffix == ".tmp")
+('complete', [])
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import tempfile
+import threading
 from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
 
-__all__ = ["OutputLock"]
+__all__ = ["OutputLock", "replaced_atomically", "sigterm_as_interrupt", "temp_path"]
+
+
+def temp_path(path):
+    """A new empty temporary file next to ``path`` (same folder, so renaming it is atomic).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file it stands in for.
+
+    Returns
+    -------
+    pathlib.Path
+        ``.NAME.XXXX.tmp`` in the same folder, with the permissions a new file gets
+        (``mkstemp`` makes it private; the result it becomes is not).
+    """
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+    finally:
+        os.close(fd)
+    return Path(tmp)
+
+
+@contextlib.contextmanager
+def replaced_atomically(path):
+    """Write ``path`` through a temporary file renamed onto it when the block succeeds.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write (its folder must exist).
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file to write. When the block raises, it is removed and
+        ``path`` keeps what it had.
+    """
+    path = Path(path)
+    tmp = temp_path(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM raises ``KeyboardInterrupt`` (once) inside the block, as Ctrl-C does.
+
+    A second SIGTERM is ignored, so the command's cleanup after the first one
+    (merging, closing, removing temporary files) runs to its end. In a thread
+    other than the main one (where signals cannot be handled) nothing changes.
+
+    Yields
+    ------
+    list
+        Empty, or the signal number once SIGTERM came: the exit status is then
+        ``128 + signum`` (143) rather than Ctrl-C's 130.
+    """
+    caught = []
+
+    def handler(signum, frame):
+        if not caught:
+            caught.append(int(signum))
+            raise KeyboardInterrupt
+
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield caught
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 class OutputLock:

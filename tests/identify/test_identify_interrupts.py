@@ -1,0 +1,96 @@
+"""``shockfmu identify`` left running: Ctrl-C, SIGTERM and a second identify on the same folder.
+
+Before: Ctrl-C ended it with a KeyboardInterrupt traceback from inside a core
+step; a second identify on the same ``--out`` ran beside the first, so the
+folder could end with the ``report.json`` of one fit and the ``.ssv`` of the
+other; the files were written in place, one after the other.
+"""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    """20 s at 1 kHz of a rack-pinion absorber with Coulomb friction (an identify of ~30 s)."""
+    folder = tmp_path_factory.mktemp("data")
+    t = np.arange(0.0, 20.0, 1e-3)
+    w1, w2 = 2 * np.pi * 1.0, 2 * np.pi * 3.3
+    x = 0.010 * np.sin(w1 * t) + 0.003 * np.sin(w2 * t + 1.0)
+    v = 0.010 * w1 * np.cos(w1 * t) + 0.003 * w2 * np.cos(w2 * t + 1.0)
+    a = -0.010 * w1 ** 2 * np.sin(w1 * t) - 0.003 * w2 ** 2 * np.sin(w2 * t + 1.0)
+    rng = np.random.default_rng(3)
+    F = 253.0 * a + 3623.0 * v + 60.0 * np.sign(v) + rng.normal(0, 2.0, len(t))
+    V = 46.7 * v + rng.normal(0, 0.01, len(t))
+    path = folder / "rig.csv"
+    np.savetxt(path, np.column_stack([t, x + rng.normal(0, 2e-6, len(t)), F, V]),
+               delimiter=",", header="time,displacement,force,voltage", comments="",
+               fmt="%.10g")
+    return path
+
+
+def _start(data, out):
+    return subprocess.Popen(
+        [sys.executable, "-m", "shockfmu", "identify", str(data), "--variant", "rack_pinion",
+         "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_until_fitting(proc, out, timeout=120.0):
+    """Until the process holds the folder's lock (it writes its pid there), plus a moment."""
+    lock = out / ".shockfmu-identify.lock"
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if lock.is_file() and lock.read_text().strip() == str(proc.pid):
+            time.sleep(1.5)  # into the fits
+            assert proc.poll() is None, proc.communicate()
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"identify ended before it started fitting: {proc.communicate()}")
+        time.sleep(0.05)
+    proc.kill()
+    pytest.fail("identify did not start in time")
+
+
+@pytest.mark.parametrize("sig, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_signal_ends_identify_with_a_message_and_the_earlier_report_stays(
+        tmp_path, data, sig, rc):
+    out = tmp_path / "out"
+    out.mkdir()
+    earlier = {"report.json": '{"earlier": true}\n', "rack_pinion.ssv": "<earlier/>\n"}
+    for name, text in earlier.items():
+        (out / name).write_text(text)
+    proc = _start(data, out)
+    _wait_until_fitting(proc, out)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == rc, stderr
+    assert "Traceback" not in stderr, stderr
+    assert f"interrupted: the identification did not finish; no new report was written to " \
+           f"{out}" in stderr
+    for name, text in earlier.items():
+        assert (out / name).read_text() == text
+    assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
+
+
+def test_a_second_identify_on_the_same_folder_refuses(tmp_path, data):
+    out = tmp_path / "out"
+    first = _start(data, out)
+    try:
+        _wait_until_fitting(first, out)
+        second = subprocess.run(
+            [sys.executable, "-m", "shockfmu", "identify", str(data), "--variant",
+             "rack_pinion", "--out", str(out)], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2, second.stdout + second.stderr
+        assert (f"--out {out}: another shockfmu identify (pid {first.pid}) is writing to this "
+                "folder; wait for it to finish or choose another --out") in second.stderr
+        assert "Traceback" not in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert first.returncode == 130

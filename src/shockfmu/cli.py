@@ -102,9 +102,17 @@ def _cmd_bench(args):
 
 
 def _cmd_reproduce(args):
+    import signal
+
+    from shockfmu.outputs import sigterm_as_interrupt
     from shockfmu.reproduce import write_validation
 
-    path = write_validation(args.out, duration=args.duration)
+    with sigterm_as_interrupt() as terminated:
+        try:
+            path = write_validation(args.out, duration=args.duration)
+        except KeyboardInterrupt:
+            print(f"interrupted: {args.out} and its figures are as they were", file=sys.stderr)
+            return 128 + (terminated[0] if terminated else signal.SIGINT)
     print(Path(path).read_text())
     print(f"written: {path}")
     return 0

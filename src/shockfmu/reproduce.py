@@ -7,9 +7,11 @@ each row says whether it is a prediction, the row a declared calibration was
 fitted to, a thesis formula re-evaluated, or the thesis's own arithmetic.
 """
 
+import contextlib
 import json
 from pathlib import Path
 
+from shockfmu.outputs import replaced_atomically
 from shockfmu.validation import figures
 from shockfmu.validation.rows import (C_TABLE, ETA_MMR, TABLE_1_1, closed_form_power,  # noqa: F401
                                       compute, simulate_quarter_car, table_1_1)
@@ -172,16 +174,24 @@ def write_validation(path="docs/validation.md", duration=DURATION):
     data = compute(duration=duration)
     head = headline(data["rows"])
     img = p.parent / "img"
-    figures.ch2_loop(data["calibrations"]["rack_pinion"], img / "validation_ch2_loop.png")
-    figures.ch4_efficiency(data["calibrations"]["mmr"], img / "validation_ch4_efficiency.png")
-    figures.ch5_dead_zone(img / "validation_ch5_dead_zone.png")
-    figures.ch3_efficiency_damping(data["calibrations"]["retrofit"],
-                                   img / "validation_ch3_efficiency_damping.png")
-    figures.ch4_voltage(data["calibrations"]["mmr"], img / "validation_ch4_voltage.png")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(_markdown(data, head, "img", duration))
-    doc = {"headline": head,
-           "calibrations": {k: float(f"{v:.6g}") for k, v in data["calibrations"].items()},
-           "rows": data["rows"]}
-    p.with_suffix(".json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    img.mkdir(parents=True, exist_ok=True)
+    # Every file under a temporary name first, all renamed together when all are complete:
+    # an interrupted write leaves the previous report, figures and rows as they were.
+    with contextlib.ExitStack() as stack:
+        def place(target):
+            return stack.enter_context(replaced_atomically(target))
+
+        cal = data["calibrations"]
+        figures.ch2_loop(cal["rack_pinion"], place(img / "validation_ch2_loop.png"))
+        figures.ch4_efficiency(cal["mmr"], place(img / "validation_ch4_efficiency.png"))
+        figures.ch5_dead_zone(place(img / "validation_ch5_dead_zone.png"))
+        figures.ch3_efficiency_damping(cal["retrofit"],
+                                       place(img / "validation_ch3_efficiency_damping.png"))
+        figures.ch4_voltage(cal["mmr"], place(img / "validation_ch4_voltage.png"))
+        place(p).write_text(_markdown(data, head, "img", duration))
+        doc = {"headline": head,
+               "calibrations": {k: float(f"{v:.6g}") for k, v in cal.items()},
+               "rows": data["rows"]}
+        place(p.with_suffix(".json")).write_text(json.dumps(doc, indent=1, default=float)
+                                                 + "\n")
     return p

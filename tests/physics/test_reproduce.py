@@ -125,3 +125,33 @@ def test_readme_headline_matches_the_json(doc):
     assert m, "README validation headline missing"
     assert tuple(map(int, m.groups())) == (h["predictions_within"], h["predictions"],
                                            h["calibrated_parameters"])
+
+
+@pytest.mark.parametrize("sig, rc", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_an_interrupted_reproduce_leaves_the_earlier_report_as_it_was(tmp_path, sig, rc):
+    # Before: a KeyboardInterrupt traceback; the figures, the report and its rows were
+    # written one after the other in place.
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    md = tmp_path / "docs" / "validation.md"
+    (md.parent / "img").mkdir(parents=True)
+    earlier = {md: "earlier\n", md.with_suffix(".json"): "{}\n",
+               md.parent / "img" / "validation_ch2_loop.png": "earlier png"}
+    for path, text in earlier.items():
+        path.write_text(text)
+    proc = subprocess.Popen([sys.executable, "-m", "shockfmu", "reproduce", "--out", str(md),
+                             "--duration", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)  # imported and computing (the rows take about a minute)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(getattr(signal, sig))
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == rc, stderr
+    assert "Traceback" not in stderr, stderr
+    assert f"interrupted: {md} and its figures are as they were" in stderr
+    for path, text in earlier.items():
+        assert path.read_text() == text
+    assert not [p for p in tmp_path.rglob("*.tmp")]

@@ -14,8 +14,9 @@ def _save(fig, path):
     FigureCanvasAgg(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    # No date or software stamp: the files are regenerated and compared.
-    fig.savefig(path, dpi=90, metadata={"Software": None})
+    # No date or software stamp: the files are regenerated and compared. (PNG named: the
+    # path may be a temporary name.)
+    fig.savefig(path, dpi=90, format="png", metadata={"Software": None})
     return path
 
 

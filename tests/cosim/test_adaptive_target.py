@@ -126,6 +126,31 @@ the full car does not (travel 1.4e-2), the viscous car still misses (E_mech 8.5e
 Fixed Gauss-Seidel with ``extrapolation=1`` is worse on the rack-pinion too (E_mech
 2.8e-3, E_harvested 1.7e-3, travel 9.4e-3 against 1.3e-3, 7.0e-4, 2.6e-3 with the
 zero-order hold), so neither a schedule nor a higher-order hold gets it to the target.
+
+Probes of 2026-12-24 (not shipped; the same ``_run``/``_errors``, 0.25 s):
+
+* An accepted step is two halves, so the stepper with its controller held at
+  ``H = 0.2 ms`` (halves of 0.1 ms, 1250 accepted steps) is the fixed 0.1 ms run by
+  another name: its errors are the fixed run's within 4 % on five systems (mmr E_mech
+  4.00e-3 against 3.93e-3, ball screw 7.78e-3 against 7.74e-3, semi-active 4.57e-3 against
+  4.41e-3, full car 6.00e-3 against 5.93e-3, viscous 7.7e-4 against 8.0e-4) and smaller on
+  the rack-pinion (E_mech 9.6e-4 against 1.3e-3, travel 8.2e-4 against 2.6e-3). At
+  ``H = 0.16 ms`` (1563 accepted steps) the ball screw, semi-active and viscous cars meet
+  the target; the mmr's E_mech (3.95e-3 against 3.93e-3) and the full car's travel (8.9e-3
+  against 8.0e-3, 625 steps) do not. The target is therefore one of where the steps go: a
+  controller meets it when its steps are worth at least as much as uniform ones, and the
+  error-controlled ones are worth less.
+* The fixed runs' errors do not fall smoothly with the step. The mmr against a 3.125 us
+  run: E_mech 4.45e-3, 4.42e-3, 2.52e-3 at 100, 80, 50 us; travel 1.61e-2, 6.5e-3,
+  5.4e-3. One step size can be a lucky or an unlucky point.
+* Steps that change cost the rack-pinion accuracy: pairs of halves drawn at random between
+  2 x 0.05 and 2 x 0.15 ms give E_mech 2.3e-3, pairs alternating 3:1 around 0.2 ms 2.2e-3,
+  against 9.6e-4 for uniform pairs of the same mean.
+* A controller that only doubles (after 4 accepted steps whose estimate would stay below
+  the safety factor at twice the step) or halves, with the absorbers' energies (outputs in
+  J) scaled by at least their largest rate so far times the run's length, so that the start
+  is not held to microsecond steps: rack-pinion at tol 1e-4, 1812 accepted steps, E_mech
+  3.8e-3 against 1.3e-3 (travel 2.4e-3 meets 2.6e-3); at tol 1e-3, 438 steps and 1.5e-2.
 """
 
 from pathlib import Path

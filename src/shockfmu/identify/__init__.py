@@ -27,14 +27,14 @@ from shockfmu.identify.data import load
 from shockfmu.identify.fit import PENALTY, combined, train_masks
 from shockfmu.identify.noise import floors
 from shockfmu.identify.fit import evaluate as _evaluate
-from shockfmu.identify.models import Context, run
+from shockfmu.identify.models import APPLICABLE, Context, run
 from shockfmu.identify.rank import baseline_model, extend, rank
 from shockfmu.identify.report import Report
 
 __all__ = ["identify", "Report"]
 
 
-def identify(paths, variant=None, out=None, penalty=None, **overrides):
+def identify(paths, variant=None, out=None, penalty=None, progress=None, **overrides):
     """Identify what a model of the absorber misses, from measured data.
 
     Parameters
@@ -50,6 +50,11 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
         ``<variant>.ssv``; nothing is written when ``None``.
     penalty : float, optional
         Materiality floor per added parameter of the score [-] (default 0.02).
+    progress : callable, optional
+        ``progress(stage, done, total)`` at each stage (``"baseline"``,
+        ``"ranking <effect>"`` once per candidate, ``"extending"``,
+        ``"calibrating with the core"``, ``"writing"``) with the count of
+        candidates ranked and their number; for a status line.
     **overrides : dict
         Known parameters (``R_external`` [ohm], ``R_internal`` [ohm], ``k_e``,
         ...) and ``smoothing_window`` [s]; they override the sidecars.
@@ -77,10 +82,19 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
 
     _fmu_parameters(variant, _cal.known(variant, meta))  # known constants the FMU accepts
     ctx = Context(records, meta)
+    total = len(APPLICABLE[variant])
+
+    def stage(name, done=0):
+        if progress is not None:
+            progress(name, done, total)
+
+    stage("baseline")
     base_eval = _evaluate(baseline_model(variant, ctx), records)
     ctx.base = dict(base_eval.fit.parameters)
     ctx.base.update(base_eval.theta)
-    ranked = rank(records, variant, ctx, base_eval, penalty=penalty)
+    ranked = rank(records, variant, ctx, base_eval, penalty=penalty,
+                  progress=lambda effect, done: stage(f"ranking {effect}", done))
+    stage("extending", total)
     effects, ext_eval = extend(records, variant, ctx, base_eval, ranked, penalty=penalty)
     # the screening parameters reported are those of the training fits (the calibrated
     # model, refined with the core, is what the report and the .ssv give)
@@ -90,6 +104,7 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
     else:
         ext_full = base_full
         ext_eval = base_eval
+    stage("calibrating with the core", total)
     calib = calibrate_core(variant, records, meta, base_eval, ext_eval, effects,
                            PENALTY if penalty is None else penalty)
     if calib["rejected"]:
@@ -99,6 +114,7 @@ def identify(paths, variant=None, out=None, penalty=None, **overrides):
                  base_full=base_full, ranked=ranked, effects=effects, ext_eval=ext_eval,
                  ext_full=ext_full, calib=calib)
     if out is not None:
+        stage("writing", total)
         rep.write(out)
     return rep
 

@@ -20,6 +20,7 @@ import os
 import signal
 import sys
 import tempfile
+import time
 
 from shockfmu.errors import ShockFMUError
 from shockfmu.identify.data import VARIANTS
@@ -50,6 +51,8 @@ def build_parser(prog="shockfmu identify"):
                    help="known parameter (SI), overrides the sidecar; repeatable")
     p.add_argument("--penalty", type=float, default=None,
                    help="score penalty per added parameter (default 0.02)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no status line (it is drawn only on a terminal)")
     p.add_argument("--check-fmu", action="store_true",
                    help="load the variant's FMU in fmpy, apply the written .ssv, drive it "
                    "with the data and print how well it reproduces data and prediction")
@@ -67,6 +70,32 @@ def _check_out(out):
     except OSError as exc:
         return f"cannot write there ({exc.strerror})"
     return None
+
+
+class _Status:
+    """One status line on a terminal: the stage, candidates ranked of all, seconds so far."""
+
+    def __init__(self, stream, enabled):
+        self.stream = stream
+        self.enabled = enabled and stream.isatty()
+        self.start = time.perf_counter()
+        self.drawn = False
+
+    def __call__(self, stage, done, total):
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        self.stream.write(f"\r\x1b[Kidentify: {stage} ({done}/{total} effects ranked), "
+                          f"{elapsed:.0f} s")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self):
+        """Clear the line, so that what follows starts on a clean one."""
+        if self.drawn:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+            self.drawn = False
 
 
 def main(argv=None):
@@ -107,11 +136,12 @@ def main(argv=None):
     if problem:
         print(f"error: --out {args.out!r}: {problem}", file=sys.stderr)
         return 2
+    status = _Status(sys.stderr, not args.no_progress)
     with sigterm_as_interrupt() as terminated:
         try:
             with OutputLock(args.out, holder="shockfmu identify"):
                 rep = identify(args.data, variant=args.variant, out=args.out,
-                               penalty=args.penalty, **overrides)
+                               penalty=args.penalty, progress=status, **overrides)
         except ShockFMUError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -119,6 +149,8 @@ def main(argv=None):
             print("interrupted: the identification did not finish; no new report was "
                   f"written to {args.out}", file=sys.stderr)
             return 128 + (terminated[0] if terminated else signal.SIGINT)
+        finally:
+            status.close()
     for w in rep.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(rep.summary())

@@ -258,7 +258,7 @@ def baseline_model(variant, ctx):
     return Model(variant, (), ctx)
 
 
-def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
+def rank(records, variant, ctx, base_eval, effects=None, penalty=None, progress=None):
     """Score every applicable effect; return candidates ranked best first.
 
     ``none`` is included with score 0.
@@ -277,6 +277,9 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
         Effects to score (default every applicable one).
     penalty : float, optional
         Materiality floor per added parameter [-] (default ``PENALTY``).
+    progress : callable, optional
+        ``progress(effect, done)`` before each candidate is fitted, ``done`` of
+        them already scored.
 
     Returns
     -------
@@ -289,6 +292,8 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None):
     base_pred = base_eval.fit.predict(records)  # the same for every candidate's evidence
     cands = []
     for eff in effects or APPLICABLE[variant]:
+        if progress is not None:
+            progress(eff, len(cands))
         model = Model(variant, (eff,), ctx)
         ev = evaluate(model, records, warm=_warm(base_eval.theta, model),
                       reference=(base_model, base_eval.theta))

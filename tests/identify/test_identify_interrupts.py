@@ -46,33 +46,26 @@ def _start(data, out):
          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_until_fitting(proc, out, timeout=120.0):
+def _wait_until_fitting(wait_until, proc, out):
     """Until the process holds the folder's lock (it writes its pid there), plus a moment."""
     lock = out / ".shockfmu-identify.lock"
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if lock.is_file() and lock.read_text().strip() == str(proc.pid):
-            time.sleep(1.5)  # into the fits
-            assert proc.poll() is None, proc.communicate()
-            return
-        if proc.poll() is not None:
-            pytest.fail(f"identify ended before it started fitting: {proc.communicate()}")
-        time.sleep(0.05)
-    proc.kill()
-    pytest.fail("identify did not start in time")
+    wait_until(proc, lambda: lock.is_file() and lock.read_text().strip() == str(proc.pid),
+               "identify held the folder", timeout=120.0)
+    time.sleep(1.5)  # into the fits
+    assert proc.poll() is None, proc.communicate()
 
 
 @pytest.mark.parametrize("sig, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)],
                          ids=["SIGINT", "SIGTERM"])
 def test_a_signal_ends_identify_with_a_message_and_the_earlier_report_stays(
-        tmp_path, data, sig, rc):
+        tmp_path, data, sig, rc, wait_until):
     out = tmp_path / "out"
     out.mkdir()
     earlier = {"report.json": '{"earlier": true}\n', "rack_pinion.ssv": "<earlier/>\n"}
     for name, text in earlier.items():
         (out / name).write_text(text)
     proc = _start(data, out)
-    _wait_until_fitting(proc, out)
+    _wait_until_fitting(wait_until, proc, out)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == rc, stderr
@@ -85,11 +78,11 @@ def test_a_signal_ends_identify_with_a_message_and_the_earlier_report_stays(
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
 
 
-def test_a_second_identify_on_the_same_folder_refuses(tmp_path, data):
+def test_a_second_identify_on_the_same_folder_refuses(tmp_path, data, wait_until):
     out = tmp_path / "out"
     first = _start(data, out)
     try:
-        _wait_until_fitting(first, out)
+        _wait_until_fitting(wait_until, first, out)
         second = subprocess.run(
             [sys.executable, "-m", "shockfmu", "identify", str(data), "--variant",
              "rack_pinion", "--out", str(out)], capture_output=True, text=True, timeout=120)

@@ -13,7 +13,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -40,24 +39,18 @@ def _start(toml, out, *extra):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_a_finished_run(proc, out, timeout=300.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if list((out / "runs.parts").glob("part-*.parquet")):
-            return
-        if proc.poll() is not None:
-            pytest.fail(f"the sweep ended before a run finished: {proc.communicate()}")
-        time.sleep(0.1)
-    proc.kill()
-    pytest.fail("no run finished in time")
+def _wait_for_a_finished_run(wait_until, proc, out):
+    wait_until(proc, lambda: bool(list((out / "runs.parts").glob("part-*.parquet"))),
+               "a run of the sweep finished")
 
 
 @pytest.mark.parametrize("sig, rc", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
                          ids=["SIGTERM", "SIGINT"])
-def test_a_signal_keeps_every_finished_run_and_the_rerun_does_the_rest(tmp_path, sig, rc):
+def test_a_signal_keeps_every_finished_run_and_the_rerun_does_the_rest(tmp_path, sig, rc,
+                                                                        wait_until):
     toml, out = _sweep_file(tmp_path, 20.0), tmp_path / "out"
     proc = _start(toml, out)
-    _wait_for_a_finished_run(proc, out)
+    _wait_for_a_finished_run(wait_until, proc, out)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == rc, stderr
@@ -95,10 +88,11 @@ def _children_of(pid):
     return found
 
 
-def test_a_second_sweep_on_the_same_folder_refuses_and_the_first_completes(tmp_path):
+def test_a_second_sweep_on_the_same_folder_refuses_and_the_first_completes(tmp_path,
+                                                                           wait_until):
     toml, out = _sweep_file(tmp_path, 4.0), tmp_path / "out"
     first = _start(toml, out)
-    _wait_for_a_finished_run(first, out)
+    _wait_for_a_finished_run(wait_until, first, out)
     second = subprocess.run(
         [sys.executable, "-m", "shockfmu", "sweep", str(toml), "--out", str(out),
          "--no-progress", "--no-plots"], capture_output=True, text=True, timeout=300)
@@ -119,14 +113,14 @@ def test_a_second_sweep_on_the_same_folder_refuses_and_the_first_completes(tmp_p
 
 
 @pytest.mark.skipif(os.name != "posix", reason="process groups")
-def test_sigterm_to_the_whole_process_group_ends_the_sweep_cleanly(tmp_path):
+def test_sigterm_to_the_whole_process_group_ends_the_sweep_cleanly(tmp_path, wait_until):
     # A batch scheduler signals the job's process group: the local workers get it too.
     toml, out = _sweep_file(tmp_path, 20.0), tmp_path / "out"
     proc = subprocess.Popen(
         [sys.executable, "-m", "shockfmu", "sweep", str(toml), "--out", str(out), "--workers",
          "2", "--no-progress", "--no-plots"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    _wait_for_a_finished_run(proc, out)
+    _wait_for_a_finished_run(wait_until, proc, out)
     os.killpg(proc.pid, signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 143, stderr

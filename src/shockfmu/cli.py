@@ -102,17 +102,15 @@ def _cmd_bench(args):
 
 
 def _cmd_reproduce(args):
-    import signal
-
     from shockfmu.outputs import sigterm_as_interrupt
     from shockfmu.reproduce import write_validation
 
-    with sigterm_as_interrupt() as terminated:
+    with sigterm_as_interrupt() as interruption:
         try:
             path = write_validation(args.out, duration=args.duration)
         except KeyboardInterrupt:
             print(f"interrupted: {args.out} and its figures are as they were", file=sys.stderr)
-            return 128 + (terminated[0] if terminated else signal.SIGINT)
+            return interruption.status
     print(Path(path).read_text())
     print(f"written: {path}")
     return 0

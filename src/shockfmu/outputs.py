@@ -10,7 +10,7 @@
   and renamed when complete, so a reader never sees half of it and an interrupted
   write leaves the previous file.
 * :func:`sigterm_as_interrupt`: SIGTERM (a batch scheduler's time limit, ``kill``)
-  takes the command's Ctrl-C path, once.
+  takes the command's Ctrl-C path, once, and the exit status says which came.
 
 Examples
 --------
@@ -41,7 +41,8 @@ from pathlib import Path
 
 from shockfmu.errors import ShockFMUError
 
-__all__ = ["OutputLock", "replaced_atomically", "sigterm_as_interrupt", "temp_path"]
+__all__ = ["Interruption", "OutputLock", "replaced_atomically", "sigterm_as_interrupt",
+           "temp_path"]
 
 
 def temp_path(path):
@@ -92,6 +93,24 @@ def replaced_atomically(path):
         tmp.unlink(missing_ok=True)
 
 
+class Interruption:
+    """Which signal interrupted a command, as :func:`sigterm_as_interrupt` saw it.
+
+    Examples
+    --------
+    >>> Interruption().status, Interruption(signal.SIGTERM).status
+    (130, 143)
+    """
+
+    def __init__(self, signum=None):
+        self.signum = signum
+
+    @property
+    def status(self):
+        """Exit status of the interrupted command: ``128 + signum``, 130 (SIGINT) by default."""
+        return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
+
+
 @contextlib.contextmanager
 def sigterm_as_interrupt():
     """SIGTERM raises ``KeyboardInterrupt`` (once) inside the block, as Ctrl-C does.
@@ -102,15 +121,15 @@ def sigterm_as_interrupt():
 
     Yields
     ------
-    list
-        Empty, or the signal number once SIGTERM came: the exit status is then
-        ``128 + signum`` (143) rather than Ctrl-C's 130.
+    Interruption
+        Its ``status`` is the exit status of a command that the block's
+        ``KeyboardInterrupt`` ended: 143 after SIGTERM, else 130 (Ctrl-C).
     """
-    caught = []
+    caught = Interruption()
 
     def handler(signum, frame):
-        if not caught:
-            caught.append(int(signum))
+        if caught.signum is None:
+            caught.signum = int(signum)
             raise KeyboardInterrupt
 
     old = None

@@ -76,7 +76,7 @@ def test_ssv_parameter_set(run):
 def test_cli_bad_data_exit_2(tmp_path, capsys):
     p = tmp_path / "bad.csv"
     p.write_text("time,displacement\n0,0\n1,1\n")
-    assert main([str(p)]) == 2
+    assert main([str(p), "--out", str(tmp_path / "out")]) == 2
     assert "force" in capsys.readouterr().err
 
 

@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from shockfmu.errors import ParameterError
-from shockfmu.outputs import temp_path
+from shockfmu.outputs import replaced_atomically, temp_path
 from shockfmu.cosim.iso2631 import WK, WkFilter
 
 __all__ = ["BOND_MISMATCH_LIMIT", "CsvWriter", "Envelope", "ProgressBar", "Recorder", "Result",
@@ -1203,12 +1203,8 @@ def plot_result(result, out_dir, prefix="cosim"):
     if result.partial:
         title += f" (partial: {result.partial.partition(';')[0]})"
     path = out_dir / f"{prefix}_signals.png"
-    tmp = temp_path(path)
-    try:
+    with replaced_atomically(path) as tmp:
         _render_png(tmp, title, panels, t, span)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return {"signals": path}
 
 

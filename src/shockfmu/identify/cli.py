@@ -17,7 +17,6 @@ an earlier report in the folder stays as it was.
 import argparse
 import math
 import os
-import signal
 import sys
 import tempfile
 import time
@@ -137,7 +136,7 @@ def main(argv=None):
         print(f"error: --out {args.out!r}: {problem}", file=sys.stderr)
         return 2
     status = _Status(sys.stderr, not args.no_progress)
-    with sigterm_as_interrupt() as terminated:
+    with sigterm_as_interrupt() as interruption:
         try:
             with OutputLock(args.out, holder="shockfmu identify"):
                 rep = identify(args.data, variant=args.variant, out=args.out,
@@ -148,7 +147,7 @@ def main(argv=None):
         except KeyboardInterrupt:
             print("interrupted: the identification did not finish; no new report was "
                   f"written to {args.out}", file=sys.stderr)
-            return 128 + (terminated[0] if terminated else signal.SIGINT)
+            return interruption.status
         finally:
             status.close()
     for w in rep.warnings:

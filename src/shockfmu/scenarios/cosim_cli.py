@@ -45,7 +45,7 @@ from pathlib import Path
 from shockfmu.errors import ShockFMUError
 from shockfmu.outputs import OutputLock, replaced_atomically
 
-__all__ = ["MAX_STEPS", "OutputLock", "build_parser", "main"]
+__all__ = ["MAX_STEPS", "build_parser", "main"]
 
 #: Most communication steps a run may have; beyond it the run is refused.
 MAX_STEPS = 10**9

@@ -24,7 +24,6 @@ message that names the first one's process (:mod:`shockfmu.outputs`).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -92,22 +91,15 @@ def main(argv=None):
     except SystemExit as exc:
         return int(exc.code or 0)
     # SIGTERM takes the sweep's Ctrl-C path (run_sweep cancels, merges and closes).
-    with sigterm_as_interrupt() as terminated:
+    with sigterm_as_interrupt() as interruption:
         try:
-            status = _main(ap, args)
+            return _main(ap, args, interruption)
         except KeyboardInterrupt:  # before or after the runs (run_sweep handles it in them)
             print("interrupted", file=sys.stderr)
-            status = INTERRUPTED
-    if status == INTERRUPTED:
-        return 128 + (terminated[0] if terminated else signal.SIGINT)
-    return status
+            return interruption.status
 
 
-#: what :func:`_main` returns for an interrupted sweep (:func:`main` makes it 130 or 143)
-INTERRUPTED = 130
-
-
-def _main(ap, args):
+def _main(ap, args, interruption):
     try:
         if args.plot is not None:
             if args.sweep is not None:
@@ -144,7 +136,7 @@ def _main(ap, args):
             if outcome.interrupted:
                 print("interrupted: every finished run is kept; run the same command again "
                       "to run the rest", file=sys.stderr)
-                return INTERRUPTED
+                return interruption.status
             if not args.no_plots and outcome.results is not None:
                 try:
                     _plot(out)

@@ -1,5 +1,7 @@
 """Fixtures shared by the test folders."""
 
+import signal
+import subprocess
 import time
 
 import pytest
@@ -24,3 +26,24 @@ def wait_until():
         proc.kill()
         pytest.fail(f"not within {timeout:g} s: {what}")
     return wait
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.fixture
+def start_command():
+    """``start_command(args, **popen_kwargs)``: ``subprocess.Popen`` with SIGINT at its default.
+
+    A shell starts a background job (``&``, ``nohup``) with SIGINT ignored, and a
+    Python process started so keeps ignoring it, as it should. The tests that send
+    SIGINT to a command start it with the default action restored, so that they hold
+    however the suite itself was started. Output is piped as text unless told.
+    """
+    def start(args, **kwargs):
+        kwargs.setdefault("stdout", subprocess.PIPE)
+        kwargs.setdefault("stderr", subprocess.PIPE)
+        kwargs.setdefault("text", True)
+        return subprocess.Popen(args, preexec_fn=_default_sigint, **kwargs)
+    return start

@@ -131,7 +131,8 @@ def _cmd_cosim(args):
     early, old = [], {}
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
-            old[sig] = signal.signal(sig, lambda signum, frame: early.append(signum))
+            if signal.getsignal(sig) is not signal.SIG_IGN:  # ignored stays ignored
+                old[sig] = signal.signal(sig, lambda signum, frame: early.append(signum))
     try:
         from shockfmu.scenarios import cosim_cli
     finally:

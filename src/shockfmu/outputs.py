@@ -133,7 +133,8 @@ def sigterm_as_interrupt():
             raise KeyboardInterrupt
 
     old = None
-    if threading.current_thread() is threading.main_thread():
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN):
         old = signal.signal(signal.SIGTERM, handler)
     try:
         yield caught

@@ -15,11 +15,11 @@ from shockfmu.cosim.fmi import FMUInstance, FMUPool
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
 
-def _cosim(out, tmpdir, *args):
+def _cosim(start_command, out, tmpdir, *args, **popen_kwargs):
     env = dict(os.environ, TMPDIR=str(tmpdir))
-    return subprocess.Popen(
+    return start_command(
         [sys.executable, "-m", "shockfmu.cli", "cosim", "--out", str(out), "--no-progress",
-         *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+         *args], env=env, **popen_kwargs)
 
 
 def _wait_for_rows(proc, out, min_bytes=20_000, timeout=120.0):
@@ -40,10 +40,11 @@ def _wait_for_rows(proc, out, min_bytes=20_000, timeout=120.0):
 # 9 of 11 tries, no partial results).
 @pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130)] * 3 + [(signal.SIGTERM, 143)],
                          ids=["INT-1", "INT-2", "INT-3", "TERM"])
-def test_a_signal_stops_the_run_after_its_step_and_keeps_every_step_done(tmp_path, sig, status):
+def test_a_signal_stops_the_run_after_its_step_and_keeps_every_step_done(tmp_path, sig, status,
+                                                                          start_command):
     out, tmpdir = tmp_path / "out", tmp_path / "tmp"
     tmpdir.mkdir()
-    proc = _cosim(out, tmpdir, "--stop-time", "600")
+    proc = _cosim(start_command, out, tmpdir, "--stop-time", "600")
     _wait_for_rows(proc, out)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)
@@ -65,11 +66,35 @@ def test_a_signal_stops_the_run_after_its_step_and_keeps_every_step_done(tmp_pat
     assert list(tmpdir.iterdir()) == []  # the unpacked FMUs are gone
 
 
-def test_four_concurrent_runs_on_one_out_never_mix_their_files(tmp_path):
+def _sigint_ignored():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def test_a_run_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
+    # A shell starts a background job ("shockfmu cosim &" in a script) with SIGINT
+    # ignored, so that a Ctrl-C meant for the script does not reach it; as every other
+    # command, cosim keeps it so. SIGTERM still stops it cleanly.
+    out, tmpdir = tmp_path / "out", tmp_path / "tmp"
+    tmpdir.mkdir()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "shockfmu.cli", "cosim", "--out", str(out), "--no-progress",
+         "--stop-time", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=dict(os.environ, TMPDIR=str(tmpdir)), preexec_fn=_sigint_ignored)
+    _wait_for_rows(proc, out)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(1.0)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGTERM)
+    _stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stderr
+    assert "PARTIAL RESULTS: interrupted" in (out / "summary.txt").read_text()
+
+
+def test_four_concurrent_runs_on_one_out_never_mix_their_files(tmp_path, start_command):
     out, tmpdir = tmp_path / "out", tmp_path / "tmp"
     tmpdir.mkdir()
     loads = [5.0, 10.0, 20.0, 40.0]  # a different run each: its own harvested power
-    procs = [_cosim(out, tmpdir, "--stop-time", "3", "--param", f"absorber.R_load={r}")
+    procs = [_cosim(start_command, out, tmpdir, "--stop-time", "3", "--param", f"absorber.R_load={r}")
              for r in loads]
     results = [(p.wait(timeout=300), *p.communicate()) for p in procs]
     done = [r for r in results if r[0] == 0]

@@ -40,10 +40,10 @@ def data(tmp_path_factory):
     return _rig_csv(tmp_path_factory.mktemp("data"), 20.0)
 
 
-def _start(data, out):
-    return subprocess.Popen(
+def _start(start_command, data, out):
+    return start_command(
         [sys.executable, "-m", "shockfmu", "identify", str(data), "--variant", "rack_pinion",
-         "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--out", str(out)])
 
 
 def _wait_until_fitting(wait_until, proc, out):
@@ -58,13 +58,13 @@ def _wait_until_fitting(wait_until, proc, out):
 @pytest.mark.parametrize("sig, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)],
                          ids=["SIGINT", "SIGTERM"])
 def test_a_signal_ends_identify_with_a_message_and_the_earlier_report_stays(
-        tmp_path, data, sig, rc, wait_until):
+        tmp_path, data, sig, rc, wait_until, start_command):
     out = tmp_path / "out"
     out.mkdir()
     earlier = {"report.json": '{"earlier": true}\n', "rack_pinion.ssv": "<earlier/>\n"}
     for name, text in earlier.items():
         (out / name).write_text(text)
-    proc = _start(data, out)
+    proc = _start(start_command, data, out)
     _wait_until_fitting(wait_until, proc, out)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
@@ -78,9 +78,10 @@ def test_a_signal_ends_identify_with_a_message_and_the_earlier_report_stays(
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
 
 
-def test_a_second_identify_on_the_same_folder_refuses(tmp_path, data, wait_until):
+def test_a_second_identify_on_the_same_folder_refuses(tmp_path, data, wait_until,
+                                                      start_command):
     out = tmp_path / "out"
-    first = _start(data, out)
+    first = _start(start_command, data, out)
     try:
         _wait_until_fitting(wait_until, first, out)
         second = subprocess.run(

@@ -128,11 +128,11 @@ def test_readme_headline_matches_the_json(doc):
 
 
 @pytest.mark.parametrize("sig, rc", [("SIGINT", 130), ("SIGTERM", 143)])
-def test_an_interrupted_reproduce_leaves_the_earlier_report_as_it_was(tmp_path, sig, rc):
+def test_an_interrupted_reproduce_leaves_the_earlier_report_as_it_was(tmp_path, sig, rc,
+                                                                      start_command):
     # Before: a KeyboardInterrupt traceback; the figures, the report and its rows were
     # written one after the other in place.
     import signal
-    import subprocess
     import sys
     import time
 
@@ -142,9 +142,8 @@ def test_an_interrupted_reproduce_leaves_the_earlier_report_as_it_was(tmp_path, 
                md.parent / "img" / "validation_ch2_loop.png": "earlier png"}
     for path, text in earlier.items():
         path.write_text(text)
-    proc = subprocess.Popen([sys.executable, "-m", "shockfmu", "reproduce", "--out", str(md),
-                             "--duration", "2"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = start_command([sys.executable, "-m", "shockfmu", "reproduce", "--out", str(md),
+                          "--duration", "2"])
     time.sleep(4.0)  # imported and computing (the rows take about a minute)
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(getattr(signal, sig))

@@ -32,11 +32,10 @@ def _sweep_file(tmp_path, stop_time):
     return path
 
 
-def _start(toml, out, *extra):
-    return subprocess.Popen(
+def _start(start_command, toml, out, *extra):
+    return start_command(
         [sys.executable, "-m", "shockfmu", "sweep", str(toml), "--out", str(out), "--workers",
-         "1", "--no-progress", "--no-plots", *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "1", "--no-progress", "--no-plots", *extra])
 
 
 def _wait_for_a_finished_run(wait_until, proc, out):
@@ -47,9 +46,10 @@ def _wait_for_a_finished_run(wait_until, proc, out):
 @pytest.mark.parametrize("sig, rc", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
                          ids=["SIGTERM", "SIGINT"])
 def test_a_signal_keeps_every_finished_run_and_the_rerun_does_the_rest(tmp_path, sig, rc,
-                                                                        wait_until):
+                                                                        wait_until,
+                                                                        start_command):
     toml, out = _sweep_file(tmp_path, 20.0), tmp_path / "out"
-    proc = _start(toml, out)
+    proc = _start(start_command, toml, out)
     _wait_for_a_finished_run(wait_until, proc, out)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)
@@ -88,10 +88,10 @@ def _children_of(pid):
     return found
 
 
-def test_a_second_sweep_on_the_same_folder_refuses_and_the_first_completes(tmp_path,
-                                                                           wait_until):
+def test_a_second_sweep_on_the_same_folder_refuses_and_the_first_completes(
+        tmp_path, wait_until, start_command):
     toml, out = _sweep_file(tmp_path, 4.0), tmp_path / "out"
-    first = _start(toml, out)
+    first = _start(start_command, toml, out)
     _wait_for_a_finished_run(wait_until, first, out)
     second = subprocess.run(
         [sys.executable, "-m", "shockfmu", "sweep", str(toml), "--out", str(out),

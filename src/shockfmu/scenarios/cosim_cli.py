@@ -181,7 +181,10 @@ class _Interrupts:
         if threading.current_thread() is not threading.main_thread():
             return self  # signal handlers can only be set in the main thread
         for sig in (signal.SIGINT, signal.SIGTERM):
-            self._old[sig] = signal.signal(sig, self._handle)
+            # A signal the command was started to ignore (a background job's SIGINT,
+            # nohup) stays ignored, as for every other command.
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                self._old[sig] = signal.signal(sig, self._handle)
         return self
 
     def restore(self):

@@ -15,7 +15,8 @@
 Examples
 --------
 >>> import tempfile
->>> folder = tempfile.mkdtemp()
+>>> scratch = tempfile.TemporaryDirectory()
+>>> folder = scratch.name
 >>> with OutputLock(folder, holder="shockfmu sweep"):
 ...     try:
 ...         OutputLock(folder, holder="shockfmu sweep")
@@ -28,6 +29,7 @@ another shockfmu sweep
 ...     _ = tmp.write_text("complete")
 >>> target.read_text(), sorted(p.name for p in Path(folder).iterdir() if p.suffix == ".tmp")
 ('complete', [])
+>>> scratch.cleanup()
 """
 
 from __future__ import annotations

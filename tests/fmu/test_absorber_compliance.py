@@ -5,6 +5,7 @@ isolation) is in ``test_fmu_compliance.py``.
 """
 
 import math
+import shutil
 
 import pytest
 from fmpy import read_model_description
@@ -60,6 +61,7 @@ class Instance:
             self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
+            shutil.rmtree(self.dir, ignore_errors=True)
 
 
 @pytest.mark.parametrize("var, value", [("R_load", -2.0), ("R_load", 0.0), ("v", float("nan")),

@@ -30,7 +30,7 @@ HOST = textwrap.dedent("""
 
     path = sys.argv[1]
     md = read_model_description(path)
-    where = extract(path)
+    where = extract(path, unzipdir=sys.argv[2])
     for k in range(2):
         fmu = FMU2Slave(guid=md.guid, unzipDirectory=where,
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"u{k}")
@@ -50,7 +50,8 @@ def test_host_exit_reads_no_freed_memory_of_pythonfmu(tmp_path):
     fmu = ensure_built(["viscous"])["viscous"]
     script = tmp_path / "host.py"
     script.write_text(HOST)
-    run = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), str(fmu)],
+    run = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), str(fmu),
+                          str(tmp_path / "unzipped")],
                          capture_output=True, text=True, timeout=300,
                          env={"PYTHONMALLOC": "malloc", "PATH": "/usr/bin:/bin"})
     assert run.returncode == 0, run.stderr[-3000:]

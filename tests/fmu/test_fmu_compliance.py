@@ -316,14 +316,14 @@ def test_two_viscous_instances_give_different_forces(extracted):
         assert b.get("F") == [pytest.approx(600.0, rel=1e-12)]
 
 
-def test_many_instantiations_in_one_process_do_not_crash(fmus):
+def test_many_instantiations_in_one_process_do_not_crash(fmus, tmp_path):
     # pythonfmu 0.7's loader over-releases the slave module's globals at every
     # instantiation; the slave compensates. A regression would segfault, so run it aside.
     script = textwrap.dedent(f"""
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
         path = {str(fmus['viscous'])!r}
-        md, d = read_model_description(path), extract(path)
+        md, d = read_model_description(path), extract(path, unzipdir={str(tmp_path)!r})
         for i in range(6):
             f = FMU2Slave(guid=md.guid, unzipDirectory=d, instanceName=f"i{{i}}",
                           modelIdentifier=md.coSimulation.modelIdentifier)

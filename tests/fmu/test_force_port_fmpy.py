@@ -15,6 +15,7 @@ identity, for ``F`` read after setting the inputs, is tested on the cores in
 """
 
 import math
+import shutil
 
 import pytest
 from fmpy import extract, read_model_description
@@ -44,7 +45,8 @@ def fmus():
 def port_energy(path, params, f, X, R, h, T):
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+    where = extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=where,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="port")
     fmu.instantiate()
     try:
@@ -68,6 +70,7 @@ def port_energy(path, params, f, X, R, h, T):
         fmu.terminate()
     finally:
         fmu.freeInstance()
+        shutil.rmtree(where, ignore_errors=True)
     return W, E_mech
 
 

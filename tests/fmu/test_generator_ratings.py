@@ -1,6 +1,7 @@
 """Generator ratings (Table 3.1: 48 V, 2700 rpm, 1.38 A) reported by the rectifier FMUs in fmpy."""
 
 import math
+import shutil
 
 import pytest
 from fmpy import read_model_description
@@ -25,7 +26,8 @@ def _run(path, v_of_t, steps, h=1e-3):
     names = [v.name for v in md.modelVariables if v.causality == "output"]
     log = []
     cb = logging_callbacks(lambda status, category, message: log.append((status, message)))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(path)),
+    where = fmpy.extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=where,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="rating")
     fmu.instantiate(loggingOn=True, callbacks=cb)
     try:
@@ -40,6 +42,7 @@ def _run(path, v_of_t, steps, h=1e-3):
         fmu.terminate()
     finally:
         fmu.freeInstance()
+        shutil.rmtree(where, ignore_errors=True)
     return names, counts, log
 
 

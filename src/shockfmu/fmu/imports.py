@@ -54,7 +54,7 @@ def forget_modules_under(directories):
     Examples
     --------
     >>> import tempfile, types
-    >>> d = tempfile.mkdtemp()
+    >>> d = os.path.join(tempfile.gettempdir(), "no-such-folder")
     >>> m = types.ModuleType("probe_module"); m.__file__ = os.path.join(d, "probe_module.py")
     >>> sys.modules["probe_module"] = m
     >>> forget_modules_under([d]), "probe_module" in sys.modules

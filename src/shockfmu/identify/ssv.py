@@ -47,10 +47,12 @@ def write_ssv(path, parameters, component, name="identified"):
     Examples
     --------
     >>> import tempfile, os
-    >>> p = os.path.join(tempfile.mkdtemp(), "x.ssv")
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> p = os.path.join(folder.name, "x.ssv")
     >>> write_ssv(p, {"k_v": 12.5}, "rack_pinion")
     >>> read_ssv(p)
     {'rack_pinion.k_v': (12.5, 'N.s/m')}
+    >>> folder.cleanup()
     """
     values = {}
     for k in sorted(parameters):

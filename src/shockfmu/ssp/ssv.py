@@ -246,10 +246,12 @@ def read_ssv(path, *, units=False):
     Examples
     --------
     >>> import os, tempfile
-    >>> p = os.path.join(tempfile.mkdtemp(), "x.ssv")
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> p = os.path.join(folder.name, "x.ssv")
     >>> write_ssv(p, "demo", {"R": (23.4, "ohm"), "n": (3, None), "on": True})
     >>> read_ssv(p)
     {'R': 23.4, 'n': 3, 'on': True}
+    >>> folder.cleanup()
     """
     params, _, problems = _read(path)
     if problems:

@@ -263,10 +263,12 @@ def validate(path, *, portable=False):
     --------
     >>> import os, tempfile
     >>> from shockfmu.ssp import write_ssv
-    >>> p = os.path.join(tempfile.mkdtemp(), "x.ssv")
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> p = os.path.join(folder.name, "x.ssv")
     >>> write_ssv(p, "demo", {"R": (23.4, "ohm")})
     >>> validate(p)
     []
+    >>> folder.cleanup()
     """
     path = Path(path)
     suffix = path.suffix.lower()

@@ -16,6 +16,7 @@ rerunning the same command runs only what is missing.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import math
@@ -290,18 +291,40 @@ def _local_dir():
 
 
 class _IgnoreInterrupt(WorkerPlugin):
-    """Ctrl-C is for the client: the local workers it started are closed by it."""
+    """Ctrl-C is for the client: the local workers it started are closed by it.
+
+    The worker's dask log shows errors only, as the client's does while it runs
+    the sweep (:func:`_dask_errors_only`): a process group signalled at once
+    (a batch scheduler's SIGTERM) would otherwise print the tracebacks of the
+    connections it closes, which dask logs as information.
+    """
 
     name = "shockfmu-sweep-ignore-sigint"
     idempotent = True
 
     def setup(self, worker=None):
+        import logging
         import signal
 
+        logging.getLogger("distributed").setLevel(logging.ERROR)
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         except ValueError:  # not the main thread: nothing to do
             pass
+
+
+@contextlib.contextmanager
+def _dask_errors_only():
+    """Dask's log below ERROR is not shown in the block (restored after it)."""
+    import logging
+
+    log = logging.getLogger("distributed")
+    old = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(old)
 
 
 def _task(plugin_name, index, rid, values, start_values):
@@ -538,6 +561,15 @@ def run_sweep(spec, out_dir, workers=None, scheduler=None, client=None, progress
     SweepOutcome
         Runs done, skipped, failed, the wall time and the results file.
     """
+    # The local cluster is ours: its log of closed connections is not the user's.
+    own = client is None and scheduler is None
+    with _dask_errors_only() if own else contextlib.nullcontext():
+        return _run_sweep(spec, out_dir, workers, scheduler, client, progress, retry_failed,
+                          on_rows, stream)
+
+
+def _run_sweep(spec, out_dir, workers, scheduler, client, progress, retry_failed, on_rows,
+               stream):
     from distributed import Client, as_completed
 
     from shockfmu.ssp.ssd import read_ssd

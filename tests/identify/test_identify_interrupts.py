@@ -103,7 +103,7 @@ def test_a_terminal_shows_the_stage_and_a_pipe_gets_no_status_line(tmp_path):
     import pty
     import re
 
-    data = _rig_csv(tmp_path, 5.0)
+    data = _rig_csv(tmp_path, 4.0)
 
     main, sub = pty.openpty()
     proc = subprocess.Popen([sys.executable, "-m", "shockfmu", "identify", str(data),

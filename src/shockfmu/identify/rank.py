@@ -321,7 +321,10 @@ def extend(records, variant, ctx, base_eval, ranked, penalty=None):
     The first effect is the top-ranked one; after each addition every
     remaining compatible effect is refitted together with those already in
     (an effect can pay only once another is in, e.g. hysteresis behind a
-    large force offset).
+    large force offset). As in :func:`rank`, a refit whose coarse search cannot
+    beat the current model's training loss by 0.5 % stops there
+    (:func:`~shockfmu.identify.fit.fit`'s ``reference``): it cannot pay the
+    score's floor of 2 % per added parameter.
 
     Parameters
     ----------
@@ -365,7 +368,8 @@ def extend(records, variant, ctx, base_eval, ranked, penalty=None):
                 model = Model(variant, tuple(chosen) + (name,), ctx)
                 w = dict(c.evaluation.theta)
                 w.update(warm)
-                ev = evaluate(model, records, warm=_warm(w, model), fixed=set(warm))
+                ev = evaluate(model, records, warm=_warm(w, model), fixed=set(warm),
+                              reference=(current.fit.model, current.theta))
             k = model_param_count(ev.fit.model) - model_param_count(current.fit.model)
             s = score(current.metrics, ev.metrics, k, base_eval.n_held, **kw)
             if best is None or s > best[0]:

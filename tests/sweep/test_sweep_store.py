@@ -40,6 +40,34 @@ def test_parts_read_as_one_table_and_consolidate(tmp_path):
         zip(table.column("run_id").to_pylist(), table.column("status").to_pylist()))
 
 
+def test_a_write_that_fails_leaves_the_results_as_they_were(tmp_path, monkeypatch):
+    # A full disk while runs.parquet is merged: the earlier table and the parts stay, and
+    # no half-written file is left (the write goes through a temporary name).
+    spec = load_sweep(SMOKE)
+    runs = spec.runs()
+    store = RunStore(tmp_path, spec)
+    store.append(rows(spec, runs[0:2]))
+    store.consolidate()
+    before = (tmp_path / "runs.parquet").read_bytes()
+    store.append(rows(spec, runs[2:4]))
+    real = pq.write_table
+
+    def full_disk(table, where, **kwargs):
+        Path(where).write_bytes(b"PAR1 half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pq, "write_table", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        store.consolidate()
+    with pytest.raises(OSError, match="No space left"):
+        store.append(rows(spec, runs[4:5]))
+    monkeypatch.setattr(pq, "write_table", real)
+    assert (tmp_path / "runs.parquet").read_bytes() == before
+    assert sorted(p.name for p in (tmp_path / "runs.parts").iterdir()) == ["part-000001.parquet"]
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    assert read_runs(tmp_path).column("index").to_pylist() == [0, 1, 2, 3]
+
+
 def test_rerun_with_other_settings_is_refused(tmp_path):
     spec = load_sweep(SMOKE)
     RunStore(tmp_path, spec).append(rows(spec, spec.runs()[:1]))

@@ -31,6 +31,7 @@ from pathlib import Path
 from distributed import WorkerPlugin
 
 from shockfmu.errors import ParameterError, ShockFMUError
+from shockfmu.outputs import replaced_atomically
 from shockfmu.sweep.store import RunStore
 
 __all__ = ["SweepOutcome", "SweepPlugin", "Progress", "run_scenario", "run_sweep"]
@@ -224,9 +225,8 @@ class SweepPlugin(WorkerPlugin):
             path = root / "shockfmu-fmus" / digest / name
             if not path.is_file():
                 path.parent.mkdir(parents=True, exist_ok=True)
-                tmp = path.with_suffix(".tmp")
-                tmp.write_bytes(data)
-                os.replace(tmp, path)
+                with replaced_atomically(path) as tmp:  # workers may share the folder
+                    tmp.write_bytes(data)
             c.source = str(path)
         self.worker_system = system
         self.address = getattr(worker, "address", "local")

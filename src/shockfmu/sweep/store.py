@@ -17,13 +17,13 @@ refused instead of mixing results.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from shockfmu.errors import ParameterError
+from shockfmu.outputs import replaced_atomically
 
 __all__ = ["RUNS_FILE", "RunStore", "read_runs"]
 
@@ -163,9 +163,8 @@ class RunStore:
         cols = {f.name: [r.get(f.name) for r in rows] for f in self.schema}
         table = pa.Table.from_pydict(cols, schema=self.schema)
         path = self.parts / f"part-{self._seq:06d}.parquet"
-        tmp = path.with_suffix(".tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
+        with replaced_atomically(path) as tmp:
+            pq.write_table(table, tmp)
         self._seq += 1
         return path
 
@@ -182,9 +181,8 @@ class RunStore:
             return None
         table = read_runs(self.out_dir)
         dest = self.out_dir / RUNS_FILE
-        tmp = dest.with_suffix(".tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, dest)
+        with replaced_atomically(dest) as tmp:
+            pq.write_table(table, tmp)
         for f in files:
             if f.parent == self.parts:
                 f.unlink(missing_ok=True)

@@ -51,3 +51,45 @@ def test_a_negative_zero_term_gives_a_positive_zero_as_the_loop_does():
         M = [[-0.0] * n for _ in range(n)]
         out = apply(M, M, [1.0] * n, [1.0] * n)
         assert out == [0.0] * n and all(math.copysign(1.0, x) == 1.0 for x in out)
+
+
+def generic_propagator(A, h):
+    """The midpoint propagator through the general elimination (``solve_columns``)."""
+    from shockfmu.physics.pwlinear import solve_columns
+
+    n = len(A)
+    L = [[(1.0 if i == j else 0.0) - 0.5 * h * A[i][j] for j in range(n)] for i in range(n)]
+    rhs = ([[(1.0 if i == j else 0.0) + 0.5 * h * A[i][j] for i in range(n)] for j in range(n)]
+           + [[h if i == j else 0.0 for i in range(n)] for j in range(n)])
+    cols = solve_columns(L, rhs)
+    return ([[cols[j][i] for j in range(n)] for i in range(n)],
+            [[cols[n + j][i] for j in range(n)] for i in range(n)])
+
+
+def test_the_three_state_propagator_is_the_general_elimination_bit_for_bit():
+    # midpoint_propagator writes the 3 x 3 case out (an inductive rectifier builds one for
+    # almost every step's event); pivot ties, zeros, stiff and singular matrices included.
+    from shockfmu.physics.pwlinear import midpoint_propagator
+
+    rng = random.Random(3)
+    singular = 0
+    for _ in range(20000):
+        h = 10.0 ** rng.uniform(-7.0, -1.0)
+        A = [[rng.choice([0.0, -0.0, 1.0, -1.0, 2.0 / h,
+                          rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-3.0, 9.0)])
+              for _ in range(3)] for _ in range(3)]
+        if rng.random() < 0.2:
+            A[1][0] = A[0][0]  # a tie for the pivot: the first row is kept
+        try:
+            want = generic_propagator(A, h)
+        except ZeroDivisionError:
+            singular += 1
+            with pytest.raises(ZeroDivisionError, match="singular"):
+                midpoint_propagator(A, h)
+            continue
+        got = midpoint_propagator(A, h)
+        for mw, mg in zip(want, got):
+            for rw, rg in zip(mw, mg):
+                assert same(rw, rg) or all(math.isnan(x) and math.isnan(y)
+                                           for x, y in zip(rw, rg)), (A, h, want, got)
+    assert singular > 0  # the draw reaches the singular case (h A / 2 = I)

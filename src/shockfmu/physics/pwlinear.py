@@ -101,6 +101,8 @@ def midpoint_propagator(A, h):
         ``P = (I - hA/2)^-1 (I + hA/2)``, ``G = h (I - hA/2)^-1``.
     """
     n = len(A)
+    if n == 3:
+        return _midpoint3(A, h)
     Lm = [[(1.0 if i == j else 0.0) - 0.5 * h * A[i][j] for j in range(n)] for i in range(n)]
     # The columns of I + hA/2 and of h I, solved with one elimination of Lm.
     rhs = ([[(1.0 if i == j else 0.0) + 0.5 * h * A[i][j] for i in range(n)] for j in range(n)]
@@ -108,6 +110,51 @@ def midpoint_propagator(A, h):
     cols = solve_columns(Lm, rhs)
     P = [[cols[j][i] for j in range(n)] for i in range(n)]
     G = [[cols[n + j][i] for j in range(n)] for i in range(n)]
+    return P, G
+
+
+def _midpoint3(A, h):
+    """:func:`midpoint_propagator` of a 3 x 3 ``A``, bit for bit: :func:`solve_columns`'s
+    pivoting, row operations and back substitution written out for three states.
+
+    A rectifier with an inductance meets an event (a clutch taking up) in almost every
+    step, and each event's part of a step needs a propagator of its own: the generic
+    loops were half of such a core's time.
+    """
+    hh = 0.5 * h
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
+    # Rows of [I - hA/2 | I + hA/2 | h I] (the operations of the generic version).
+    M = [[1.0 - hh * a00, 0.0 - hh * a01, 0.0 - hh * a02,
+          1.0 + hh * a00, 0.0 + hh * a01, 0.0 + hh * a02, h, 0.0, 0.0],
+         [0.0 - hh * a10, 1.0 - hh * a11, 0.0 - hh * a12,
+          0.0 + hh * a10, 1.0 + hh * a11, 0.0 + hh * a12, 0.0, h, 0.0],
+         [0.0 - hh * a20, 0.0 - hh * a21, 1.0 - hh * a22,
+          0.0 + hh * a20, 0.0 + hh * a21, 1.0 + hh * a22, 0.0, 0.0, h]]
+    for c in (0, 1, 2):
+        piv, big = c, abs(M[c][c])
+        for r in range(c + 1, 3):
+            a = abs(M[r][c])
+            if a > big:
+                piv, big = r, a
+        if M[piv][c] == 0.0:
+            raise ZeroDivisionError("singular matrix in the implicit step")
+        M[c], M[piv] = M[piv], M[c]
+        pc = M[c]
+        d = pc[c]
+        for r in range(c + 1, 3):
+            Mr = M[r]
+            f = Mr[c] / d
+            if f != 0.0:  # (the entries left of c are never read again)
+                M[r] = Mr[:c] + [x - f * y for x, y in zip(Mr[c:], pc[c:])]
+    (m00, m01, m02, *r0), (_, m11, m12, *r1), (_, _, m22, *r2) = M
+    P = [[0.0] * 3 for _ in range(3)]
+    G = [[0.0] * 3 for _ in range(3)]
+    for j in range(6):
+        x2 = r2[j] / m22
+        x1 = (r1[j] - m12 * x2) / m11
+        x0 = (r0[j] - m01 * x1 - m02 * x2) / m00
+        target, col = (P, j) if j < 3 else (G, j - 3)
+        target[0][col], target[1][col], target[2][col] = x0, x1, x2
     return P, G
 
 

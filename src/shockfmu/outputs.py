@@ -119,7 +119,8 @@ def sigterm_as_interrupt():
 
     A second SIGTERM is ignored, so the command's cleanup after the first one
     (merging, closing, removing temporary files) runs to its end. In a thread
-    other than the main one (where signals cannot be handled) nothing changes.
+    other than the main one (where signals cannot be handled), or when the
+    process was started with SIGTERM ignored, nothing changes.
 
     Yields
     ------

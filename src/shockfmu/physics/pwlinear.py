@@ -56,22 +56,7 @@ def solve_columns(A, columns):
     n = len(A)
     width = n + len(columns)
     M = [list(A[i]) + [b[i] for b in columns] for i in range(n)]
-    for c in range(n):
-        piv, big = c, abs(M[c][c])
-        for r in range(c + 1, n):
-            a = abs(M[r][c])
-            if a > big:
-                piv, big = r, a
-        if M[piv][c] == 0.0:
-            raise ZeroDivisionError("singular matrix in the implicit step")
-        M[c], M[piv] = M[piv], M[c]
-        pc = M[c]
-        for r in range(c + 1, n):
-            f = M[r][c] / pc[c]
-            if f != 0.0:
-                Mr = M[r]
-                for k in range(c, width):
-                    Mr[k] -= f * pc[k]
+    _eliminate(M, n)
     out = []
     for j in range(n, width):
         x = [0.0] * n
@@ -83,6 +68,32 @@ def solve_columns(A, columns):
             x[r] = acc / Mr[r]
         out.append(x)
     return out
+
+
+def _eliminate(M, n):
+    """Forward elimination of the augmented rows ``M`` (``n`` unknowns), in place.
+
+    The pivot of each column is the first row of largest magnitude; a row whose
+    factor is 0 is left as it is. Entries left of the pivot column are not updated
+    (they are never read again).
+    """
+    for c in range(n):
+        piv, big = c, abs(M[c][c])
+        for r in range(c + 1, n):
+            a = abs(M[r][c])
+            if a > big:
+                piv, big = r, a
+        if M[piv][c] == 0.0:
+            raise ZeroDivisionError("singular matrix in the implicit step")
+        M[c], M[piv] = M[piv], M[c]
+        pc = M[c]
+        d = pc[c]
+        tail = pc[c:]
+        for r in range(c + 1, n):
+            Mr = M[r]
+            f = Mr[c] / d
+            if f != 0.0:
+                M[r] = Mr[:c] + [x - f * y for x, y in zip(Mr[c:], tail)]
 
 
 def midpoint_propagator(A, h):
@@ -114,8 +125,8 @@ def midpoint_propagator(A, h):
 
 
 def _midpoint3(A, h):
-    """:func:`midpoint_propagator` of a 3 x 3 ``A``, bit for bit: :func:`solve_columns`'s
-    pivoting, row operations and back substitution written out for three states.
+    """:func:`midpoint_propagator` of a 3 x 3 ``A``, bit for bit: the same elimination
+    (:func:`_eliminate`), the back substitution and the rows written out for three states.
 
     A rectifier with an inductance meets an event (a clutch taking up) in almost every
     step, and each event's part of a step needs a propagator of its own: with the
@@ -130,22 +141,7 @@ def _midpoint3(A, h):
           0.0 + hh * a10, 1.0 + hh * a11, 0.0 + hh * a12, 0.0, h, 0.0],
          [0.0 - hh * a20, 0.0 - hh * a21, 1.0 - hh * a22,
           0.0 + hh * a20, 0.0 + hh * a21, 1.0 + hh * a22, 0.0, 0.0, h]]
-    for c in (0, 1, 2):
-        piv, big = c, abs(M[c][c])
-        for r in range(c + 1, 3):
-            a = abs(M[r][c])
-            if a > big:
-                piv, big = r, a
-        if M[piv][c] == 0.0:
-            raise ZeroDivisionError("singular matrix in the implicit step")
-        M[c], M[piv] = M[piv], M[c]
-        pc = M[c]
-        d = pc[c]
-        for r in range(c + 1, 3):
-            Mr = M[r]
-            f = Mr[c] / d
-            if f != 0.0:  # (the entries left of c are never read again)
-                M[r] = Mr[:c] + [x - f * y for x, y in zip(Mr[c:], pc[c:])]
+    _eliminate(M, 3)
     (m00, m01, m02, *r0), (_, m11, m12, *r1), (_, _, m22, *r2) = M
     P = [[0.0] * 3 for _ in range(3)]
     G = [[0.0] * 3 for _ in range(3)]

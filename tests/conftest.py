@@ -28,22 +28,30 @@ def wait_until():
     return wait
 
 
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 @pytest.fixture
 def start_command():
-    """``start_command(args, **popen_kwargs)``: ``subprocess.Popen`` with SIGINT at its default.
+    """``start_command(args, sigint=SIG_DFL, **popen_kwargs)``: ``subprocess.Popen`` with
+    SIGINT's action in the child set to ``sigint``.
 
     A shell starts a background job (``&``, ``nohup``) with SIGINT ignored, and a
     Python process started so keeps ignoring it, as it should. The tests that send
-    SIGINT to a command start it with the default action restored, so that they hold
-    however the suite itself was started. Output is piped as text unless told.
+    SIGINT to a command start it with the default action, so that they hold however
+    the suite itself was started (``SIG_IGN`` starts it as such a job). Output is
+    piped as text unless told.
+
+    The action is set in this process around the start, not in the child before its
+    ``exec`` (``preexec_fn`` can deadlock a child forked from a process with
+    threads, as a pytest-xdist worker is): an ignored signal stays ignored across
+    ``exec``, a handled one is at its default there.
     """
-    def start(args, **kwargs):
+    def start(args, sigint=signal.SIG_DFL, **kwargs):
         kwargs.setdefault("stdout", subprocess.PIPE)
         kwargs.setdefault("stderr", subprocess.PIPE)
         kwargs.setdefault("text", True)
-        return subprocess.Popen(args, preexec_fn=_default_sigint, **kwargs)
+        here = signal.SIG_IGN if sigint == signal.SIG_IGN else signal.default_int_handler
+        old = signal.signal(signal.SIGINT, here)
+        try:
+            return subprocess.Popen(args, **kwargs)
+        finally:
+            signal.signal(signal.SIGINT, old)
     return start

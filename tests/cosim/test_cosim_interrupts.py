@@ -3,7 +3,6 @@
 import os
 import re
 import signal
-import subprocess
 import sys
 import time
 
@@ -66,20 +65,13 @@ def test_a_signal_stops_the_run_after_its_step_and_keeps_every_step_done(tmp_pat
     assert list(tmpdir.iterdir()) == []  # the unpacked FMUs are gone
 
 
-def _sigint_ignored():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def test_a_run_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
+def test_a_run_started_with_sigint_ignored_keeps_ignoring_it(tmp_path, start_command):
     # A shell starts a background job ("shockfmu cosim &" in a script) with SIGINT
     # ignored, so that a Ctrl-C meant for the script does not reach it; as every other
     # command, cosim keeps it so. SIGTERM still stops it cleanly.
     out, tmpdir = tmp_path / "out", tmp_path / "tmp"
     tmpdir.mkdir()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "shockfmu.cli", "cosim", "--out", str(out), "--no-progress",
-         "--stop-time", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=dict(os.environ, TMPDIR=str(tmpdir)), preexec_fn=_sigint_ignored)
+    proc = _cosim(start_command, out, tmpdir, "--stop-time", "600", sigint=signal.SIG_IGN)
     _wait_for_rows(proc, out)
     proc.send_signal(signal.SIGINT)
     time.sleep(1.0)
@@ -94,8 +86,8 @@ def test_four_concurrent_runs_on_one_out_never_mix_their_files(tmp_path, start_c
     out, tmpdir = tmp_path / "out", tmp_path / "tmp"
     tmpdir.mkdir()
     loads = [5.0, 10.0, 20.0, 40.0]  # a different run each: its own harvested power
-    procs = [_cosim(start_command, out, tmpdir, "--stop-time", "3", "--param", f"absorber.R_load={r}")
-             for r in loads]
+    procs = [_cosim(start_command, out, tmpdir, "--stop-time", "3", "--param",
+                    f"absorber.R_load={r}") for r in loads]
     results = [(p.wait(timeout=300), *p.communicate()) for p in procs]
     done = [r for r in results if r[0] == 0]
     assert done

@@ -43,7 +43,7 @@ from shockfmu.cosim.fmi import FMUPool
 from shockfmu.cosim.graph import DependencyGraph, read_interface
 from shockfmu.cosim.plan import compile_plan
 from shockfmu.cosim.schemes.adaptive import ERROR_ESTIMATES, SAFETY, AdaptiveStepper
-from shockfmu.cosim.schemes.explicit import ExplicitStepper
+from shockfmu.cosim.schemes.explicit import ROUGH, ExplicitStepper
 from shockfmu.cosim.schemes.implicit import ImplicitStepper
 from shockfmu.errors import CouplingError, ParameterError
 
@@ -309,6 +309,15 @@ class Master:
                 n_bad = plan.stats[counted]
                 messages["master"] = notes + ([f"... {n_bad - len(notes)} more"]
                                               if n_bad > len(notes) else [])
+            rough = explicit.rough() if implicit is None else []
+            if rough:
+                plan.stats["extrapolation_rough"] = {name: ratio for name, ratio, _ in rough}
+                messages.setdefault("master", []).extend(
+                    f"extrapolation {self.extrapolation}: {name} (into {', '.join(feeds)}) is "
+                    f"rough at this step: a straight line through its last two values missed "
+                    f"its next one by {ratio:.2f} times its change over the step, so holding "
+                    "its value predicted it better than extrapolating did"
+                    for name, ratio, feeds in rough)
             times, values = rec.arrays()
             ledger = plan.ledger.report(rec.first_last()) if plan.ledger is not None else None
         finally:

@@ -946,6 +946,12 @@ def _steps_text(result):
     if stats.get("extrapolation_held"):
         steps += (f"; {stats['extrapolation_held']} extrapolated inputs beyond their declared "
                   "range held at the source's value")
+    rough = stats.get("extrapolation_rough")
+    if rough:
+        steps += (f"; extrapolation {result.extrapolation} predicted {', '.join(rough)} worse "
+                  "than holding the value (a straight line missed "
+                  + ", ".join(f"{r:.2f}" for r in rough.values())
+                  + " times the change over a step)")
     if stats.get("adaptive_jumps"):
         steps += (f"; {stats['adaptive_jumps']} steps accepted at the smallest step across a "
                   "jump")

@@ -116,7 +116,8 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--algorithm", default="gauss-seidel",
                     choices=["gauss-seidel", "jacobi", "adaptive"])
     ap.add_argument("--extrapolation", type=int, default=0, choices=[0, 1, 2],
-                    help="order of the input extrapolation")
+                    help="order of the input extrapolation (the summary names a source "
+                         "that a straight line predicted worse than holding its value)")
     ap.add_argument("--coupling", default="explicit", choices=["explicit", "implicit"],
                     help="implicit: every unit steps with its inputs' end-of-step values "
                          "(Newton with rollback), for reflected inertia that is always "

@@ -30,6 +30,18 @@ __all__ = ["ExplicitStepper"]
 WEIGHT_CACHE_SIZE = 64
 """Hold-weight sets kept (one per step size and history spacing); a variable step
 makes new ones, so the cache is cleared beyond this."""
+ROUGH = 1.0
+"""An extrapolated source is *rough at the step* when a straight line through its last two
+values missed its next one by more than its change over the step, summed over the run
+(:meth:`ExplicitStepper.rough`): holding its value then predicted it better than
+extrapolating did. A source smooth at the step misses by ``O(h / T)`` of its change, ``T``
+its time scale (the viscous car's force at 0.1 ms: 0.02). A force that jumps from step to
+step (a clutch's engagements, the report of a rigidly driven inertia) misses by about all
+of it (at 0.1 ms the front forces of the shipped clutch cars and the rack-pinion car's: 1.05
+to 1.5; the semi-active car's and the full car's rear ones 0.3 to 0.5), a rate that is
+constant between jumps (the road's) by twice it. With extrapolation 1 the travel and E_mech
+errors of those cars are 1.9 to 25 times those of holding
+(``tests/cosim/test_extrapolation_rough.py``)."""
 
 
 class ExplicitStepper:
@@ -63,6 +75,18 @@ class ExplicitStepper:
         if self.p:
             # Inputs held at the source's value because the extrapolation left their range.
             plan.stats.setdefault("extrapolation_held", 0)
+        # The extrapolated sources (output J -> the inputs it feeds), and per source the
+        # sums of |next value - straight line through the last two| and of |change|.
+        feeds = {}
+        if self.p:
+            for u in plan.units:
+                for c in u.conns:
+                    if not c.earlier and c.ramp != RAMPED:
+                        feeds.setdefault(c.J, []).append(f"{u.name}.{u.in_names[c.i]}")
+        self._feeds = feeds
+        self._watched = sorted(feeds)
+        self._miss = [0.0] * len(self._watched)
+        self._change = [0.0] * len(self._watched)
 
     def batch(self, capacity):
         """The C kernel's batches of fixed steps for this plan, or None.
@@ -241,6 +265,8 @@ class ExplicitStepper:
             plan.mark_start()  # order 0 holds here (p > 0: until there is history)
         if not (self.p and len(plan.history_t) <= self.p and self.can_roll_back):
             self._one_step(t, h)
+            if self._watched:
+                self._measure(h)
             return
         saved = plan.save(t)
         try:
@@ -252,3 +278,36 @@ class ExplicitStepper:
         finally:
             self.end = None
             plan.free_saved(saved)
+
+    def _measure(self, h):
+        """Add this step's straight-line miss and change of every extrapolated source."""
+        plan = self.plan
+        if len(plan.history) < 2:
+            return
+        dt = plan.history_t[0] - plan.history_t[1]
+        if not dt > 0.0:
+            return
+        r = h / dt
+        H0, H1, big = plan.history[0], plan.history[1], plan.big
+        miss, change = self._miss, self._change
+        for k, J in enumerate(self._watched):
+            y0 = H0[J]
+            d = big[J] - y0
+            change[k] += abs(d)
+            miss[k] += abs(d - r * (y0 - H1[J]))
+
+    def rough(self):
+        """The extrapolated sources that are rough at the step (:data:`ROUGH`).
+
+        Returns
+        -------
+        list of tuple
+            ``(output, ratio, inputs)``: the source's name, its straight-line miss over its
+            change (summed over the steps so far) [-], and the inputs it feeds; largest
+            ratio first.
+        """
+        names = self.plan.names
+        out = [(names[J], self._miss[k] / self._change[k], self._feeds[J])
+               for k, J in enumerate(self._watched)
+               if self._change[k] > 0.0 and self._miss[k] > ROUGH * self._change[k]]
+        return sorted(out, key=lambda r: -r[1])

@@ -151,6 +151,37 @@ Probes of 2026-12-24 (not shipped; the same ``_run``/``_errors``, 0.25 s):
   J) scaled by at least their largest rate so far times the run's length, so that the start
   is not held to microsecond steps: rack-pinion at tol 1e-4, 1812 accepted steps, E_mech
   3.8e-3 against 1.3e-3 (travel 2.4e-3 meets 2.6e-3); at tol 1e-3, 438 steps and 1.5e-2.
+
+Probes of 2026-12-25 (not shipped; the same ``_run``/``_errors``, 0.25 s):
+
+* Why uniform steps are hard to beat on the energies. A velocity held at its value at the
+  end of each interval integrates ``c v^2`` with a first-order error ``(h / 2) d(c v^2)/dt``
+  per step; summed over uniform steps that is a boundary term, ``h c v^2 / 2`` at the ends,
+  while a step that varies leaves ``-int h'(t) c v^2 / 2 dt``, which grows with the run.
+  Measured on the rack-pinion with pairs of halves around H = 0.2 ms: uniform, E_mech
+  9.6e-4 and E_harvested 1.2e-5; H following one sine period over the whole run (+-50 %,
+  1444 steps) 1.9e-3 and 1.2e-3; one period per 62.5 ms 2.4e-3 and 2.1e-3; random (+-50 %)
+  2.3e-3 and 5.4e-4. So an adaptive step pays for every change of the step in the
+  energies, however slow.
+* The absorbers' own ramp between samples (``sampled = 1``) in every run: the fixed 0.1 ms
+  run's rack-pinion E_mech error rises from 1.3e-3 to 5.4e-3, and the adaptive runs miss
+  as before.
+* A predictor-corrector: each step repeated once from the saved states with every input
+  held at the mean of its start value and its predicted end value (two macro steps per
+  step). The viscous car at 0.4 ms (625 steps) meets the target by far (E_mech 3.5e-4,
+  travel 2.7e-4); the rack-pinion at 0.2 ms misses (E_mech 9.8e-3, 9.9e-3 iterated to a
+  fixed point), and the clutch cars end 6e-2 to 6e-1 off. Cause, in part: an absorber's
+  force report after new inputs is the mean of the coming step for that velocity, its
+  inertia part from that velocity's jump; a host that reads it and then steps with another
+  velocity is handed ``m (v_read - v_prev)``, not ``m (v_step - v_prev)``: a 2 kg rack read
+  and stepped 0.02 m/s apart loses 80 N s in 2000 steps. Booking the difference as debt
+  (tried, not kept) closes that (0.09 N s), but the extrapolated cars' errors then moved
+  both ways (mmr travel 2.2e-1 -> 5.2e-2, ball screw 1.6e-1 -> 2.4e-1, rack-pinion E_mech
+  3.6e-3 -> 7.0e-3; order 0 and the implicit coupling bit for bit unchanged) and the
+  semi-active car's jump of ``test_adaptive_jump.py`` no longer occurs there.
+* Extrapolated holds of order 1 at 0.1 ms are worse than holding on every car with a
+  clutch or a reflected inertia: their forces jump from step to step, and the run now says
+  so (``test_extrapolation_rough.py``).
 """
 
 from pathlib import Path

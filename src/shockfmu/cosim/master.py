@@ -71,7 +71,10 @@ class Master:
         Communication step [s] (initial step of ``"adaptive"``); default
         ``system.step_size``, else 1 ms.
     extrapolation : {0, 1, 2}
-        Order of the polynomial that gives the held input values.
+        Order of the polynomial that gives the held input values. A source that a
+        straight line through its last two values predicted worse than holding it
+        (:data:`~shockfmu.cosim.schemes.explicit.ROUGH`) is named in the result's
+        ``loop_stats["extrapolation_rough"]`` and the master's messages.
     tol : float
         Relative tolerance of the adaptive error estimate (``"adaptive"``).
     min_step, max_step : float, optional

@@ -162,7 +162,11 @@ Probes of 2026-12-25 (not shipped; the same ``_run``/``_errors``, 0.25 s):
   9.6e-4 and E_harvested 1.2e-5; H following one sine period over the whole run (+-50 %,
   1444 steps) 1.9e-3 and 1.2e-3; one period per 62.5 ms 2.4e-3 and 2.1e-3; random (+-50 %)
   2.3e-3 and 5.4e-4. So an adaptive step pays for every change of the step in the
-  energies, however slow.
+  energies, however slow. Steps that change rarely do not escape it: the default
+  controller with every change of the step deferred to an instant where the bonds carry
+  under 5 % (1 %) of their largest power so far stays at the steps its rejections leave,
+  29000 to 33000 accepted steps of mostly a few us, and still ends with E_mech 2.2e-3 to
+  7.2e-3 at tol 1e-4 to 1e-3, against 1.1e-6 for uniform pairs of 12.5 us.
 * The absorbers' own ramp between samples (``sampled = 1``) in every run: the fixed 0.1 ms
   run's rack-pinion E_mech error rises from 1.3e-3 to 5.4e-3, and the adaptive runs miss
   as before.

@@ -385,10 +385,11 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
         for two parameters searched jointly, 4 for three).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value (not searched).
-    reference : (Model, dict) or None
+    reference : (Model, dict) or (Model, dict, float) or None
         A model the extension is compared with (the baseline): when the
-        coarse search cannot beat its training loss by 0.5 %, the fit stops
-        there instead of polishing a useless effect.
+        coarse search cannot bring the training loss below ``gate`` times
+        that model's (the third element, default 0.995: a 0.5 % gain), the
+        fit stops there instead of polishing a useless effect.
 
     Returns
     -------
@@ -498,9 +499,10 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
     def hopeless():
         if reference is None or not specs:
             return False
-        rm, rth = reference
+        rm, rth = reference[:2]
+        gate = reference[2] if len(reference) > 2 else 0.995
         ref = solve(rm, records, rth, masks, limit=limit, smooth=state["smooth"]).loss
-        return loss(th) > 0.995 * ref
+        return loss(th) > gate * ref
 
     def sweep(shrink=0.5):
         for p in specs:
@@ -604,8 +606,8 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
         Nonlinear values known from earlier fits (see :func:`fit`).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value.
-    reference : (Model, dict), optional
-        The model an extension is compared with (see :func:`fit`).
+    reference : tuple, optional
+        The model an extension is compared with, and the gate (see :func:`fit`).
 
     Returns
     -------

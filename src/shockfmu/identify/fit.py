@@ -385,11 +385,12 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
         for two parameters searched jointly, 4 for three).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value (not searched).
-    reference : (Model, dict) or (Model, dict, float) or None
-        A model the extension is compared with (the baseline): when the
-        coarse search cannot bring the training loss below ``gate`` times
-        that model's (the third element, default 0.995: a 0.5 % gain), the
-        fit stops there instead of polishing a useless effect.
+    reference : tuple or None
+        ``(model, theta)`` or ``(model, theta, gate)``: a model the extension is
+        compared with (the baseline), and ``gate`` [-] (default 0.995, a 0.5 %
+        gain). When the coarse search cannot bring the training loss below
+        ``gate`` times that model's, the fit stops there instead of polishing a
+        useless effect.
 
     Returns
     -------

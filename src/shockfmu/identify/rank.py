@@ -332,8 +332,6 @@ def extend(records, variant, ctx, base_eval, ranked, penalty=None):
     large force offset). A refit whose coarse search cannot beat the current
     model's training loss by 0.5 % stops there (:func:`~shockfmu.identify.fit.fit`'s
     ``reference``): it cannot pay the score's floor of 2 % per added parameter.
-    (The ranking's stricter gate, :func:`rank`, is not used here: tried on the joint
-    refits in an earlier change, a gate cost the README example its extended fit.)
 
     Parameters
     ----------

@@ -43,7 +43,7 @@ from shockfmu.cosim.fmi import FMUPool
 from shockfmu.cosim.graph import DependencyGraph, read_interface
 from shockfmu.cosim.plan import compile_plan
 from shockfmu.cosim.schemes.adaptive import ERROR_ESTIMATES, SAFETY, AdaptiveStepper
-from shockfmu.cosim.schemes.explicit import ROUGH, ExplicitStepper
+from shockfmu.cosim.schemes.explicit import ExplicitStepper
 from shockfmu.cosim.schemes.implicit import ImplicitStepper
 from shockfmu.errors import CouplingError, ParameterError
 

@@ -365,7 +365,7 @@ def _from_u(p, u):
     return math.exp(u) if p.log else u
 
 
-def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
+def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None, gate=0.995):
     """Fit ``model`` on the training samples.
 
     Parameters
@@ -385,12 +385,13 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
         for two parameters searched jointly, 4 for three).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value (not searched).
-    reference : tuple or None
-        ``(model, theta)`` or ``(model, theta, gate)``: a model the extension is
-        compared with (the baseline), and ``gate`` [-] (default 0.995, a 0.5 %
-        gain). When the coarse search cannot bring the training loss below
-        ``gate`` times that model's, the fit stops there instead of polishing a
-        useless effect.
+    reference : (Model, dict) or None
+        A model the extension is compared with (the baseline): when the
+        coarse search cannot bring the training loss below ``gate`` times
+        that model's, the fit stops there instead of polishing a useless effect.
+    gate : float
+        Training-loss ratio to the reference the coarse search must reach [-]
+        (0.995: a 0.5 % gain).
 
     Returns
     -------
@@ -500,8 +501,7 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None):
     def hopeless():
         if reference is None or not specs:
             return False
-        rm, rth = reference[:2]
-        gate = reference[2] if len(reference) > 2 else 0.995
+        rm, rth = reference
         ref = solve(rm, records, rth, masks, limit=limit, smooth=state["smooth"]).loss
         return loss(th) > gate * ref
 
@@ -592,7 +592,7 @@ class Evaluation:
     theta: dict
 
 
-def evaluate(model, records, warm=None, fixed=(), reference=None):
+def evaluate(model, records, warm=None, fixed=(), reference=None, gate=0.995):
     """Fit on training data and measure NRMSE on held-out data.
 
     One record: later cycles held out. Several: leave one file out, pooled.
@@ -607,8 +607,10 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
         Nonlinear values known from earlier fits (see :func:`fit`).
     fixed : collection of str
         Nonlinear parameters held at their ``warm`` value.
-    reference : tuple, optional
-        The model an extension is compared with, and the gate (see :func:`fit`).
+    reference : (Model, dict), optional
+        The model an extension is compared with (see :func:`fit`).
+    gate : float
+        Its training-loss gate [-] (see :func:`fit`).
 
     Returns
     -------
@@ -617,7 +619,7 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
     """
     if len(records) == 1:
         masks = train_masks(records)
-        f = fit(model, records, masks, warm, fixed=fixed, reference=reference)
+        f = fit(model, records, masks, warm, fixed=fixed, reference=reference, gate=gate)
         pred = f.predict(records)
         held = [~m for m in masks]
         n_held = int(sum(h.sum() for h in held))
@@ -627,7 +629,8 @@ def evaluate(model, records, warm=None, fixed=(), reference=None):
         thetas = []
         for i in range(len(records)):
             masks = train_masks(records, held_out=i)
-            fi = fit(model, records, masks, warm, fixed=fixed, reference=reference)
+            fi = fit(model, records, masks, warm, fixed=fixed, reference=reference,
+                     gate=gate)
             thetas.append(fi.theta)
             pi = fi.predict([records[i]])
             for ch, arr in pi.items():

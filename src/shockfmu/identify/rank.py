@@ -293,7 +293,7 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None, progress=
     list of Candidate
         Best first.
     """
-    kw = {} if penalty is None else {"penalty": penalty}
+    penalty = PENALTY if penalty is None else penalty
     base_model = base_eval.fit.model
     k0 = model_param_count(base_model)
     base_pred = base_eval.fit.predict(records)  # the same for every candidate's evidence
@@ -303,10 +303,10 @@ def rank(records, variant, ctx, base_eval, effects=None, penalty=None, progress=
             progress(eff, len(cands))
         model = Model(variant, (eff,), ctx)
         k = model_param_count(model) - k0
-        gate = min(0.995, math.exp(-k * (PENALTY if penalty is None else penalty)))
         ev = evaluate(model, records, warm=_warm(base_eval.theta, model),
-                      reference=(base_model, base_eval.theta, gate))
-        s = score(base_eval.metrics, ev.metrics, k, base_eval.n_held, **kw)
+                      reference=(base_model, base_eval.theta),
+                      gate=min(0.995, math.exp(-k * penalty)))
+        s = score(base_eval.metrics, ev.metrics, k, base_eval.n_held, penalty=penalty)
         if not math.isfinite(s):
             s = -1e9
         cands.append(Candidate(eff, s, evidence(records, base_eval, ev, ctx, k, base_pred),

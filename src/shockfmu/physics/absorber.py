@@ -191,6 +191,9 @@ class AbsorberBase(PortedUnit):
         # Housing parameters of the per-step path, looked up once (fixed once built): the
         # Stribeck arguments after v, and (m_rack, F_hyst, F_offset, output delay on).
         self._friction = (p["F_c"], p["F_s"], p["v_s"], p["q_s"], p["k_v"])
+        # No housing friction at all (every fit's transmission run): the per-step path then
+        # skips the Stribeck call, whose value is a zero of the sign of v.
+        self._frictionless = p["F_c"] == 0.0 and p["F_s"] == 0.0 and p["k_v"] == 0.0
         self._housing = (p["m_rack"], p["F_hyst"], p["F_offset"], p["t_delay"] > 0.0)
         # Mass moving rigidly with the input [kg], the rack's and the transmission's:
         # what the catch-up term of a re-read force (evaluate) multiplies.
@@ -388,11 +391,18 @@ class AbsorberBase(PortedUnit):
         force is computed once for both.
         """
         F_tr, i, omega, e_term = self._trans_force(v, R)
+        s = self.s
         if F_mean is None:
-            F = F_tr + self._housing_force(v, self._accel(v), f_fric)
+            # F_tr + _housing_force(v, _accel(v), f_fric), written out (the per-step path)
+            if v == s["v_in"]:
+                a = s["a_last"]
+            else:
+                h = s["h_prev"]
+                a = (v - s["v_in"]) / h if h > 0.0 else 0.0
+            m_rack, F_hyst, F_offset, _ = self._housing
+            F = F_tr + (m_rack * a + f_fric + F_hyst * s["z"] + F_offset)
         else:
             F = F_mean
-        s = self.s
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)
         if self._housing[3]:
             if record:
@@ -446,9 +456,11 @@ class AbsorberBase(PortedUnit):
         self.s = s
         try:
             v_in = v_tr = v  # the input; held over the step unless sampled (see ``sampled``)
-            if self.sampled:
+            sampled = self.sampled
+            if sampled:
                 v = 0.5 * (s["v_in"] + v_in)  # the mean of the ramp from the last sample
-                f_fric = stribeck(v, *self._friction)
+                f_fric = (stribeck(v, *self._friction) if not self._frictionless
+                          else (-0.0 if v < 0.0 else 0.0))
                 if self._trans_ramps:
                     v_tr = v
             dv = v - s["v_prev"]
@@ -477,10 +489,10 @@ class AbsorberBase(PortedUnit):
             # twice) is the new debt, added to the next reports at the rate debt / tau
             # until it is paid, so a changing step delivers every jump's impulse m dv.
             # Equal steps: debt 0.
-            h_div = self._jump_interval(h)
-            a = (v_in - s["v_in"] if self.sampled else dv) / h_div  # (sampled: the ramp's slope)
+            h_div = h if sampled else (s["h_prev"] or h)  # (_jump_interval)
+            a = (v_in - s["v_in"] if sampled else dv) / h_div  # (sampled: the ramp's slope)
             a_h, h_h, d_h, tau_h = s["held"] if held is None else held
-            if self.sampled or (h == h_h and not d_h):
+            if sampled or (h == h_h and not d_h):
                 # The usual case, the step the report assumed and nothing owed: debt 0.
                 s["a_last"] = a
                 s["held"] = (a, h_div, 0.0, h)
@@ -530,8 +542,15 @@ class AbsorberBase(PortedUnit):
         """
         inp = self.inputs
         v = inp[_V]
-        R = external_resistance(v, inp[_R_LOAD], inp[_R_JOUNCE], inp[_R_REBOUND])
-        f_fric = stribeck(v, *self._friction)
+        # external_resistance and stribeck, written out (the per-step path)
+        if v > 0.0 and inp[_R_REBOUND] > 0.0:
+            R = inp[_R_REBOUND]
+        elif v < 0.0 and inp[_R_JOUNCE] > 0.0:
+            R = inp[_R_JOUNCE]
+        else:
+            R = inp[_R_LOAD]
+        f_fric = (stribeck(v, *self._friction) if not self._frictionless
+                  else (-0.0 if v < 0.0 else 0.0))
         trial = self._trial
         self._trial = None
         old = self.s

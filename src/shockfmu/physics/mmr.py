@@ -85,14 +85,17 @@ def _phi2(x):
     return (1.0 - _phi1(x)) / x
 
 
+# The series of _chi: (k, (-1)^k (2^(k+2) - 2), (k + 3)!), every factor an exact float.
+_CHI_TERMS = tuple((k, (-1.0) ** k * (2.0 ** (k + 2) - 2.0), float(math.factorial(k + 3)))
+                   for k in range(14))
+
+
 def _chi(x):
     """``(1 - 2 phi1(x) + phi1(2 x)) / x^2``, accurate for small ``x``."""
     if x < 0.1:
         total = 0.0
-        fact = 6.0  # (k + 3)!
-        for k in range(14):  # sum (-1)^k (2^(k+2) - 2) x^k / (k + 3)!
-            total += (-1.0) ** k * (2.0 ** (k + 2) - 2.0) * x ** k / fact
-            fact *= k + 4
+        for k, c, fact in _CHI_TERMS:  # sum (-1)^k (2^(k+2) - 2) x^k / (k + 3)!
+            total += c * x ** k / fact
         return total
     return (1.0 - 2.0 * _phi1(x) + _phi1(2.0 * x)) / (x * x)
 
@@ -211,7 +214,16 @@ class _RectifierBase(AbsorberBase):
     def step(self, t, h):
         msg = super().step(t, h)
         if msg is None:
-            self._check_ratings(t + h)
+            # _check_ratings(t + h), written out (the per-step path)
+            o = self.outputs
+            omega = o[_OMEGA]
+            k_e, w_lim, v_lim, i_lim = self._ratings
+            beyond = omega > w_lim or k_e * omega > v_lim or abs(o[_I_GEN]) > i_lim
+            s = self.s
+            if beyond and not s.get("over_rating", False):  # an excursion starts: name it
+                self._name_excursion(t + h)
+            s["over_rating"] = beyond
+            o[_N_OVER_RATING] = float(s.get("n_over_rating", 0))
         return msg
 
     def _check_ratings(self, t):

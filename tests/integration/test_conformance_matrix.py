@@ -63,24 +63,37 @@ def _spread(row, importers, fig):
     return conf.relative_spread([row[k][fig] for k in importers if k in row])
 
 
+def _readme_table():
+    # The README shows the matrix (python tests/integration/conformance.py prints it).
+    return conf.parse_table((conf.ROOT / "README.md").read_text(encoding="utf-8"))
+
+
+# One test per system checks all it means, so that each system's row (its runs in every
+# importer: 25 s for the full car) is computed once in whichever worker takes it; split
+# over tests, the parallel workers each computed the rows of the tests they took.
 @pytest.mark.parametrize("ssd", conf.SSD_FILES, ids=lambda p: p.stem)
-def test_importers_running_jacobi_agree_within_1_percent(rows, ssd):
+def test_every_importer_and_algorithm_agrees_and_the_readme_shows_it(rows, ssd):
     row = rows(ssd)
-    for fig in FIGURES:
-        if row["shockfmu gs"][fig] is None:
-            continue
+    figures = [fig for fig in FIGURES if row["shockfmu gs"][fig] is not None]
+    # Importers running Jacobi, within 1 %.
+    for fig in figures:
         spread = _spread(row, conf.SAME_ALGORITHM, fig)
         assert spread <= SAME, f"{ssd.stem} {fig}: {[(k, row[k][fig]) for k in row]}"
-
-
-@pytest.mark.parametrize("ssd", conf.SSD_FILES, ids=lambda p: p.stem)
-def test_gauss_seidel_and_jacobi_agree_within_2_percent_at_the_declared_step(rows, ssd):
-    row = rows(ssd)
-    for fig in FIGURES:
-        if row["shockfmu gs"][fig] is None:
-            continue
+    # Gauss-Seidel against Jacobi at the declared step, within 2 %.
+    for fig in figures:
         spread = _spread(row, ("shockfmu gs", "shockfmu jacobi"), fig)
         assert spread <= ACROSS, f"{ssd.stem} {fig}: {[(k, row[k][fig]) for k in row]}"
+    # The README's 4-digit numbers of this system are what the importers give now.
+    for (stem, fig), cells in _readme_table().items():
+        if stem != ssd.stem:
+            continue
+        for importer, value in cells.items():
+            if importer not in row:
+                continue  # ecos not runnable here
+            assert float(f"{row[importer][fig]:.4g}") == pytest.approx(value, rel=1e-9), (
+                f"README conformance table, {stem} {fig} {importer}: shows {value}, now "
+                f"{row[importer][fig]:.4g}; regenerate with python tests/integration/"
+                "conformance.py")
 
 
 @pytest.mark.parametrize("ssd", conf.SSD_FILES[:1], ids=lambda p: p.stem)
@@ -90,19 +103,5 @@ def test_ecos_runs_the_packed_archives(rows, ssd):
     assert "ecos" in rows(ssd)
 
 
-def test_readme_table_is_the_matrix(rows):
-    # The README shows the matrix (python tests/integration/conformance.py prints it);
-    # its 4-digit numbers must be what the importers give now.
-    text = (conf.ROOT / "README.md").read_text(encoding="utf-8")
-    shown = conf.parse_table(text)
-    assert {s for s, _ in shown} == {p.stem for p in conf.SSD_FILES}
-    by_stem = {p.stem: p for p in conf.SSD_FILES}
-    for (stem, fig), cells in shown.items():
-        row = rows(by_stem[stem])
-        for importer, value in cells.items():
-            if importer not in row:
-                continue  # ecos not runnable here
-            assert float(f"{row[importer][fig]:.4g}") == pytest.approx(value, rel=1e-9), (
-                f"README conformance table, {stem} {fig} {importer}: shows {value}, now "
-                f"{row[importer][fig]:.4g}; regenerate with python tests/integration/"
-                "conformance.py")
+def test_readme_table_shows_every_system():
+    assert {s for s, _ in _readme_table()} == {p.stem for p in conf.SSD_FILES}

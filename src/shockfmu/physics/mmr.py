@@ -214,16 +214,7 @@ class _RectifierBase(AbsorberBase):
     def step(self, t, h):
         msg = super().step(t, h)
         if msg is None:
-            # _check_ratings(t + h), written out (the per-step path)
-            o = self.outputs
-            omega = o[_OMEGA]
-            k_e, w_lim, v_lim, i_lim = self._ratings
-            beyond = omega > w_lim or k_e * omega > v_lim or abs(o[_I_GEN]) > i_lim
-            s = self.s
-            if beyond and not s.get("over_rating", False):  # an excursion starts: name it
-                self._name_excursion(t + h)
-            s["over_rating"] = beyond
-            o[_N_OVER_RATING] = float(s.get("n_over_rating", 0))
+            self._check_ratings(t + h)
         return msg
 
     def _check_ratings(self, t):

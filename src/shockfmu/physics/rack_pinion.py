@@ -336,10 +336,10 @@ class RackPinionAbsorber(AbsorberBase):
         (``tests/physics/test_rack_pinion_contact.py`` compares the two), without its
         lists and the calls of ``apply``, ``_mode`` and ``generator_energy_split``:
         the per-sample path of every backlash and compliance fit of identify. Measured
-        (instructions per step, counted by valgrind's callgrind over a 0.25 Hz, 50 mm
-        motion at 1 ms steps): 23 % fewer than the list version at ten substeps per
-        step, 13 % at one (identify's screening); ``benchmarks/bench_absorber_step.py``
-        times it as ``rack_pinion (backlash, L = 0)``.
+        (instructions of a whole core step, counted by valgrind's callgrind, 0.25 Hz and
+        50 mm at 1 ms steps into 1 ohm): 23 % fewer than with the list version at ten
+        substeps per step, 7 % at one (identify's screening);
+        ``benchmarks/bench_absorber_step.py`` times it as ``rack_pinion (backlash, L = 0)``.
         """
         s = self.s
         B, K_b, C_b, f_10, L, R_int, k_t, k_e, eta, h_max, nke = self._contact

@@ -101,17 +101,6 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
     for c, j in zip(cols, idx):
         c[0] = out[j]
     step = core.step
-    if len(idx) == 2:  # the usual pair (force and voltage), without a loop per sample
-        (c0, c1), (j0, j1) = cols, idx
-        for k in range(n - 1):
-            inp[ix] = x[k + 1]
-            inp[iv] = v[k + 1]
-            msg = step(t[k], t[k + 1] - t[k])
-            if msg:
-                raise ParameterError(f"{core.NAME} core: {msg}")
-            c0[k + 1] = out[j0]
-            c1[k + 1] = out[j1]
-        return dict(zip(outputs, cols))
     for k in range(n - 1):
         inp[ix] = x[k + 1]
         inp[iv] = v[k + 1]

@@ -101,12 +101,13 @@ def drive(core, t, x, v, R_load=None, R_jounce=0.0, R_rebound=0.0, outputs=("F",
     for c, j in zip(cols, idx):
         c[0] = out[j]
     step = core.step
+    pairs = tuple(zip(cols, idx))  # (column, output index), built once for the loop
     for k in range(n - 1):
         inp[ix] = x[k + 1]
         inp[iv] = v[k + 1]
         msg = step(t[k], t[k + 1] - t[k])
         if msg:
             raise ParameterError(f"{core.NAME} core: {msg}")
-        for c, j in zip(cols, idx):
+        for c, j in pairs:
             c[k + 1] = out[j]
     return dict(zip(outputs, cols))

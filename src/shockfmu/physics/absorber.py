@@ -323,16 +323,6 @@ class AbsorberBase(PortedUnit):
         h = s["h_prev"]
         return (v - s["v_in"]) / h if h > 0.0 else 0.0
 
-    def _housing_force(self, v, a, f_fric=None):
-        """Instantaneous housing force [N] at velocity ``v`` and acceleration ``a``.
-
-        ``f_fric`` is the Stribeck friction at ``v`` when the caller has it already.
-        """
-        m_rack, F_hyst, F_offset, _ = self._housing
-        if f_fric is None:
-            f_fric = stribeck(v, *self._friction)
-        return m_rack * a + f_fric + F_hyst * self.s["z"] + F_offset
-
     def evaluate(self):
         """Compute the outputs from the current state and inputs (feed-through).
 
@@ -393,14 +383,9 @@ class AbsorberBase(PortedUnit):
         F_tr, i, omega, e_term = self._trans_force(v, R)
         s = self.s
         if F_mean is None:
-            # F_tr + _housing_force(v, _accel(v), f_fric), written out (the per-step path)
-            if v == s["v_in"]:
-                a = s["a_last"]
-            else:
-                h = s["h_prev"]
-                a = (v - s["v_in"]) / h if h > 0.0 else 0.0
+            # the housing terms: inertia of the rack, friction, hysteresis, offset
             m_rack, F_hyst, F_offset, _ = self._housing
-            F = F_tr + (m_rack * a + f_fric + F_hyst * s["z"] + F_offset)
+            F = F_tr + (m_rack * self._accel(v) + f_fric + F_hyst * s["z"] + F_offset)
         else:
             F = F_mean
         P_load = i * e_term if i else 0.0  # R i^2, also at an open circuit (i = 0, R = inf)

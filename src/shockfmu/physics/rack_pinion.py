@@ -183,13 +183,11 @@ class RackPinionAbsorber(AbsorberBase):
         # built), and n k_e, the leading factor of the algebraic current n k_e v_1 / R_tot.
         self._contact = (p["B"], p["K_b"], p["C_b"], p["f_10"], p["L"], p["R_internal"],
                          p["k_t"], p["k_e"], p["eta"], p["h_max"], self.n * p["k_e"])
-        # The rigid path's products, each formed as its expression forms it (left to right,
-        # so the same numbers): n k_e, n k_t, n k_t / eta and generator_energy_split's
-        # (1 / eta - 1) k_t and k_t - k_e.
+        # The rigid path's constants, the products formed as its expressions form them
+        # (left to right, so the same numbers): n k_e, n k_t and n k_t / eta.
         n = self.n
         self._rigid_c = (p["R_internal"], p["L"], p["f_10"], n * p["k_e"], n * p["k_t"],
-                         n * p["k_t"] / p["eta"], p["eta"], (1.0 / p["eta"] - 1.0) * p["k_t"],
-                         p["k_t"] - p["k_e"])
+                         n * p["k_t"] / p["eta"], p["eta"], p["k_t"], p["k_e"])
 
     def _trans_state(self):
         return {"i": 0.0, "d": 0.0, "v1": 0.0}
@@ -231,22 +229,11 @@ class RackPinionAbsorber(AbsorberBase):
         s = self.s
         R_tot = p["R_internal"] + R
         if self.rigid:
-            # _current, _accel and _voltage written out (the per-step path of every fit)
-            _, L, f_10, nke, nkt, _, eta, _, _ = self._rigid_c
-            if R_tot == math.inf:
-                i = 0.0
-            elif L > 0.0:
-                i = s["i"]
-            else:
-                i = nke * v / R_tot
-            if v == s["v_in"]:
-                a = s["a_last"]
-            else:
-                h = s["h_prev"]
-                a = (v - s["v_in"]) / h if h > 0.0 else 0.0
+            _, _, f_10, _, nkt, _, eta, _, _ = self._rigid_c
+            i = self._current(v, R_tot)
             sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-            F = self.m1 * a + nkt * i / eta + f_10 * sv
-            return F, i, self.n * v, (R * i if R < math.inf else nke * v)
+            F = self.m1 * self._accel(v) + nkt * i / eta + f_10 * sv
+            return F, i, self.n * v, self._voltage(i, R, v)
         v1 = s["v1"]
         i = self._current(v1, R_tot)
         delta = self._delta(s["d"])
@@ -259,22 +246,12 @@ class RackPinionAbsorber(AbsorberBase):
             return self._step_rigid(h, v, R)
         return self._step_compliant(h, v, R)
 
-    def _gen_split(self, R, int_i2, P_shaft_i):
-        """Load energy and losses of the generator (``P_shaft_i``: integral of ``n i v_1``)."""
-        p = self.p
-        return generator_energy_split(R, p["R_internal"], p["k_t"], p["k_e"], p["eta"], int_i2,
-                                      P_shaft_i)
-
     def _step_rigid(self, h, v, R):
         s = self.s
-        R_int, L, f_10, nke, _, nkt_eta, _, gear, conv = self._rigid_c
+        R_int, L, f_10, nke, _, nkt_eta, eta, k_t, k_e = self._rigid_c
         R_tot = R_int + R
         e = nke * v
-        if L > 0.0 or R_tot == math.inf:
-            i1, int_i, int_i2 = current_step(s["i"], e, R_tot, L, h)
-        else:  # current_step without a coil, written out
-            i1 = e / R_tot
-            int_i, int_i2 = i1 * h, i1 * i1 * h
+        i1, int_i, int_i2 = current_step(s["i"], e, R_tot, L, h)
         E_open = 0.5 * L * s["i"] ** 2 if R_tot == math.inf else 0.0
         sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         # The reflected inertia moves with the input: its jump's impulse acts at v.
@@ -282,10 +259,8 @@ class RackPinionAbsorber(AbsorberBase):
         J_jump = self.m1 * dv
         J_gen = nkt_eta * int_i
         J_f10 = f_10 * sv * h
-        # _gen_split (generator_energy_split) written out
-        shaft = self.n * v * int_i
-        E_load = R * int_i2 if int_i2 else 0.0
-        E_loss = R_int * int_i2 + gear * shaft + conv * shaft
+        E_load, E_loss = generator_energy_split(R, R_int, k_t, k_e, eta, int_i2,
+                                                self.n * v * int_i)
         if L > 0.0:
             s["i"] = i1
         return (J_jump + J_gen + J_f10, E_load,

@@ -54,6 +54,7 @@ import random
 from shockfmu.errors import DataError, ParameterError
 from shockfmu.physics.constants import MPH
 from shockfmu.physics.unit import PortedUnit, Var, check_parameters
+from shockfmu.tables import read_rows, to_float
 
 N0 = 0.1  # reference spatial frequency [cycle/m]
 GD0_A = 16e-6  # Gd(n0) of class A [m^3]
@@ -220,6 +221,11 @@ def unit_table(seed, n_points, dx, n_lo, n_hi, w):
 def read_profile_csv(path, scale=1.0):
     """Read a two-column profile (abscissa, height) from a CSV file.
 
+    The first two cells of every line, split at the file's delimiter (``,``, ``;``
+    or a tab: :mod:`shockfmu.tables`, with a decimal comma after ``;`` or a tab)
+    or at blanks. Lines before the first numeric one (a header) and comment lines
+    (``#``) are passed over; after it, every line must hold two numbers.
+
     Parameters
     ----------
     path : str
@@ -235,31 +241,36 @@ def read_profile_csv(path, scale=1.0):
     Raises
     ------
     DataError
-        When the file has fewer than two rows or the abscissa does not increase.
+        When the file has fewer than two rows, a line after the first numeric one
+        does not hold two numbers, or the abscissa does not increase.
     """
     xs = []
     zs = []
     try:
-        fh = open(path, encoding="utf-8")
+        numbers, rows, delimiter = read_rows(path)
     except OSError as exc:
         raise DataError(f"profile_file = {path!r}: cannot be read ({exc.strerror})") from None
-    with fh:
-        for lineno, line in enumerate(fh, 1):
-            fields = line.replace(";", " ").replace(",", " ").replace("\t", " ").split()
-            if len(fields) < 2:
-                continue
-            try:
-                a = float(fields[0])
-                b = float(fields[1])
-            except ValueError:
-                continue  # header or comment
-            if not (math.isfinite(a) and math.isfinite(b)):
-                raise DataError(f"{path}:{lineno}: non-finite value")
-            if xs and not a > xs[-1]:
-                raise DataError(f"{path}:{lineno}: abscissa {a:g} does not increase "
-                                f"(previous {xs[-1]:g})")
-            xs.append(a)
-            zs.append(b * scale)
+    except UnicodeDecodeError:
+        raise DataError(f"profile_file = {path!r}: not UTF-8 text") from None
+    comma = delimiter != ","
+    for lineno, fields in zip(numbers, rows):
+        if len(fields) == 1:
+            fields = fields[0].split()
+        try:
+            a = to_float(fields[0], comma)
+            b = to_float(fields[1], comma)
+        except (ValueError, IndexError):
+            if not xs:
+                continue  # a header
+            raise DataError(f"{path}:{lineno}: {' '.join(fields)!r} does not hold two "
+                            "numbers (abscissa, height)") from None
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise DataError(f"{path}:{lineno}: non-finite value")
+        if xs and not a > xs[-1]:
+            raise DataError(f"{path}:{lineno}: abscissa {a:g} does not increase "
+                            f"(previous {xs[-1]:g})")
+        xs.append(a)
+        zs.append(b * scale)
     if len(xs) < 2:
         raise DataError(f"profile_file = {path!r}: needs at least two numeric rows")
     return xs, zs

@@ -7,7 +7,7 @@ with a literal name. The layer table below is the one of ARCHITECTURE.md:
 ====================  ===========================================================
 layer                 may import (besides itself)
 ====================  ===========================================================
-base                  -- (``shockfmu.errors``, ``shockfmu.units``, the version)
+base                  -- (``shockfmu.errors``, ``shockfmu.units``, ``shockfmu.tables``, the version)
 physics               base
 fmu                   base, physics (slaves, build, modelDescription, hosts)
 ssp                   base (the format only: no absorber, no vehicle)
@@ -32,7 +32,7 @@ SRC = ROOT / "src"
 
 #: layer -> (module prefixes, layers it may import besides itself), bottom first.
 LAYERS = {
-    "base": (("shockfmu", "shockfmu.errors", "shockfmu.units"), ()),
+    "base": (("shockfmu", "shockfmu.errors", "shockfmu.units", "shockfmu.tables"), ()),
     "physics": (("shockfmu.physics",), ("base",)),
     "fmu": (("shockfmu.fmu",), ("base", "physics")),
     "ssp": (("shockfmu.ssp",), ("base",)),

@@ -186,6 +186,47 @@ Probes of 2026-12-25 (not shipped; the same ``_run``/``_errors``, 0.25 s):
 * Extrapolated holds of order 1 at 0.1 ms are worse than holding on every car with a
   clutch or a reflected inertia: their forces jump from step to step, and the run now says
   so (``test_extrapolation_rough.py``).
+
+Later probes of 2026-12-25 (not shipped; the same ``_run``/``_errors``, 0.25 s; fixed-step
+Gauss-Seidel over a given list of steps where a schedule is named):
+
+* On the rack-pinion the end values are luck at the level of the target. Over random
+  steps of 0.05 to 0.15 ms (mean 0.1 ms), three seeds give E_mech end errors of 2.4e-3,
+  2.2e-3 and 7.7e-4; the largest error over each run is 2.5e-3 to 3.2e-3, against 2.75e-3
+  for the fixed 0.1 ms run, which ends at 1.3e-3. Only uniform steps of 50 us bring the
+  largest error (1.0e-3) under that end value. So on this car the target asks for the
+  accuracy of 5000 half steps in fewer than 2500 accepted ones.
+* A changing step does not cost accuracy in general. On the viscous car, random steps of
+  0.05 to 0.15 ms give E_mech 8.3e-4 and travel 1.21e-3, against 8.0e-4 and 1.18e-3 for
+  uniform steps. The rectangle rule's ``-int h' c v^2 / 2`` is therefore not what costs the
+  rack-pinion. Its cost moves with the housing friction and the rack mass: without
+  friction, uniform steps give 1.5e-3, and the three seeds give 2.7e-4, 5.9e-4 and 3.6e-3.
+* At the default tolerance, half of the adaptive's accepted steps fall in the first 10 ms:
+  302 of 596 on the rack-pinion (median 8 us) and 261 of 636 on the mmr. The cause is the
+  absorbers' energies. They start at zero, and against their own magnitude so far the
+  rectangle rule's error is ``h / t`` of it. One alternative measures them instead against
+  that magnitude projected to the end of the run, ``|E|max (t_end - t0) / (t - t0)``,
+  which is today's scale at the end. That moves those steps into the run. At tol 5e-5 it
+  meets the target on three systems:
+  - the mmr, with 1882 steps (E_mech 1.75e-3, E_harvested 5.08e-3, travel 2.05e-3);
+  - the ball screw, with 2023;
+  - the full car, with 872.
+
+  It misses on the other three:
+  - the semi-active car, on E_harvested (3.4e-3 against 1.1e-3);
+  - the viscous car, on travel (1.75e-3 against 1.18e-3); it meets at 2e-5 with 1380 steps;
+  - the rack-pinion, on E_mech (2.4e-3); at 3e-5 it needs 4465 steps for 1.31e-3.
+
+  Over 10 s of the built-in scenario it cuts the accepted steps by 2 %, from 9474 to
+  9256. It helps the short runs of this test, not a user's run, and was not kept.
+  Measuring the energies per unit step instead (``tol`` times the largest rate so far
+  times ``H``) takes more steps for the same errors (mmr at 1e-4: 1963 steps, E_mech
+  4.9e-3), and stops the rack-pinion at the smallest step at tol 1e-3.
+* Two other couplings at fixed steps are worse on the rack-pinion. The implicit coupling
+  gives E_mech 1.2e-2 at 0.1 ms against 1.3e-3, as ``test_implicit_switch.py`` finds too;
+  the viscous car gains a little with it (7.8e-4 against 8.0e-4). The absorber stepped
+  before the vehicle, with extrapolated velocities and the force's mean over the step,
+  gives travel 1.0e-2 at 0.1 ms with order 2.
 """
 
 from pathlib import Path

@@ -155,7 +155,8 @@ def source_tree(source_root=None):
 
 def _bundled_name(modname):
     """Is ``modname`` (absolute) one that may be bundled into an FMU?"""
-    return (modname in ("shockfmu.errors", "shockfmu.units", "shockfmu.fmu.slave")
+    return (modname in ("shockfmu.errors", "shockfmu.units", "shockfmu.tables",
+                        "shockfmu.fmu.slave")
             or modname == "shockfmu.physics" or modname.startswith("shockfmu.physics.")
             or modname == "quarter_car" or modname.startswith("quarter_car."))
 
@@ -317,8 +318,8 @@ def plan_bundle(unit, source_root=None):
                         queue.append(target)
                     else:
                         problems.append(f"{where} imports {target}: only shockfmu.errors, "
-                                        "shockfmu.units, shockfmu.physics and quarter_car can be bundled into "
-                                        "an FMU")
+                                        "shockfmu.units, shockfmu.tables, shockfmu.physics and "
+                                        "quarter_car can be bundled into an FMU")
             elif top == "pythonfmu" and name == "shockfmu.fmu.slave":
                 pass
             elif top not in stdlib:

@@ -1,6 +1,6 @@
 """Measured data: CSV + JSON sidecar loading, validation, differentiation.
 
-File format (SI units, header row, one sample per row):
+File format (header row, one sample per row; SI units unless a header gives another):
 
 ========================  =====  ==============================================
 column                    unit   meaning
@@ -14,10 +14,16 @@ column                    unit   meaning
 ``velocity`` (optional)   m/s    when absent it is derived from ``displacement``
 ========================  =====  ==============================================
 
+A header may give a column in another unit, ``displacement [mm]`` or ``force (kN)``
+(the units of :data:`shockfmu.tables.SCALED`), which scales it to SI; names are read in
+any case; ``;`` or tab as delimiter (then with a decimal comma), a byte-order mark and
+``#`` comment lines are read too (:mod:`shockfmu.tables`).
+
 At least one of ``force`` and ``voltage`` is required. An optional JSON
 sidecar with the same stem gives ``variant`` (``rack_pinion``, ``mmr``,
-``ball_screw_mmr``, ``viscous``), ``R_external`` and ``R_internal`` [ohm] and
-any known parameter; keyword overrides win over the sidecar.
+``ball_screw_mmr``, ``viscous``), ``R_external`` and ``R_internal`` [ohm],
+``units`` (column: unit, for headers that give none, e.g. ``{"displacement": "mm"}``)
+and any known parameter; keyword overrides win over the sidecar.
 
 Differentiator
 --------------
@@ -29,7 +35,6 @@ the same local fit is done in the actual sample times). The window spans
 displacement used by the hysteresis state.
 """
 
-import csv
 import json
 import math
 import os
@@ -39,11 +44,15 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from shockfmu.errors import DataError
+from shockfmu.tables import header_name, read_rows, scale_of, to_float, units_of
 
 VARIANTS = ("rack_pinion", "mmr", "ball_screw_mmr", "viscous")
 REQUIRED = ("time", "displacement")
 SIGNALS = ("force", "voltage")
 OPTIONAL = ("current", "velocity")
+#: every column read, and its SI unit (a header may give another: :mod:`shockfmu.tables`)
+COLUMNS = {"time": "s", "displacement": "m", "force": "N", "voltage": "V", "current": "A",
+           "velocity": "m/s"}
 
 #: sidecar keys that are not model parameters
 _META_KEYS = {"variant", "description", "source", "sample_rate_hz", "notes", "units"}
@@ -96,80 +105,116 @@ class Record:
         return bool(np.all(np.abs(h - h.mean()) <= 1e-6 * h.mean()))
 
 
-def read_csv(path):
-    """Read a measurement CSV into float columns, checking every cell.
+def read_csv(path, units=None):
+    """Read a measurement CSV into float columns in SI units, checking every cell.
+
+    The dialects of :mod:`shockfmu.tables` are read: a byte-order mark, ``;`` or
+    tab as delimiter (then with a decimal comma), ``#`` comment lines, header names
+    in any case, and a unit in a header (``displacement [mm]``, ``force (kN)``),
+    which scales the column to SI; a header without a unit is in the SI unit of
+    :data:`COLUMNS`.
 
     Parameters
     ----------
     path : str
         CSV file with a header row.
+    units : dict, optional
+        Column name to unit (the sidecar's ``units``), for columns whose header
+        gives none; a header that gives another unit is an error.
 
     Returns
     -------
     dict
-        Column name to float array, for the known columns present.
+        Column name to float array [SI unit], for the known columns present.
 
     Raises
     ------
     DataError
-        Listing every problem found, each naming its row (1 = header) and
-        column: missing column, non-numeric cell, NaN/inf, time not strictly
+        Listing every problem found, each naming its row (the file's line
+        number) and column: missing or repeated column, a unit that is not one
+        of the column's, non-numeric cell, NaN/inf, time not strictly
         increasing.
     """
     name = os.path.basename(path)
     try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
+        numbers, rows, delimiter = read_rows(path)
     except OSError as exc:
         raise DataError(f"{path}: cannot read: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{name}: not UTF-8 text (byte {exc.start}: "
+                        f"{exc.object[exc.start:exc.start + 1]!r}); save it as UTF-8 CSV") from exc
     if not rows:
         raise DataError(f"{name}: empty file (a header row is required)")
-    header = [h.strip() for h in rows[0]]
+    header_line, header = numbers[0], rows[0]
+    shown = ", ".join(header)
     problems = []
+    idx, factor = {}, {}
+    named = set()  # known columns in the header, with a usable unit or not
+    for j, cell in enumerate(header):
+        col, unit = header_name(cell)
+        if col not in COLUMNS:
+            continue
+        if col in named:
+            problems.append(f"{name}: row {header_line}: column {col!r} appears twice "
+                            f"(header: {shown})")
+            continue
+        named.add(col)
+        given = (units or {}).get(col)
+        if given is not None and unit is not None and given != unit:
+            problems.append(f"{name}: row {header_line}, column {col!r}: the header says "
+                            f"{unit!r}, the sidecar's units say {given!r}")
+            continue
+        unit = unit if unit is not None else given
+        k = scale_of(unit, COLUMNS[col])
+        if k is None:
+            problems.append(f"{name}: row {header_line}, column {col!r}: unit {unit!r} is not "
+                            f"one of {', '.join(units_of(COLUMNS[col]))}")
+            continue
+        idx[col], factor[col] = j, k
     for col in REQUIRED:
-        if col not in header:
-            problems.append(f"{name}: missing column {col!r} (header: {', '.join(header)})")
-    if not any(s in header for s in SIGNALS):
-        problems.append(f"{name}: needs a 'force' or a 'voltage' column "
-                        f"(header: {', '.join(header)})")
+        if col not in named:
+            problems.append(f"{name}: missing column {col!r} (header: {shown}; expected "
+                            f"{', '.join(REQUIRED)} and {' and/or '.join(SIGNALS)})")
+    if not any(s in named for s in SIGNALS):
+        problems.append(f"{name}: needs a 'force' or a 'voltage' column (header: {shown})")
     if problems:
         raise DataError("\n".join(problems))
-    wanted = [c for c in REQUIRED + SIGNALS + OPTIONAL if c in header]
-    idx = {c: header.index(c) for c in wanted}
-    data = {c: np.empty(len(rows) - 1) for c in wanted}
-    for r, row in enumerate(rows[1:]):
-        line = r + 2
-        if len(row) == 0 or all(not c.strip() for c in row):
-            problems.append(f"{name}: row {line}: empty row")
-            continue
+    wanted = [c for c in REQUIRED + SIGNALS + OPTIONAL if c in idx]
+    number = float if delimiter == "," else (lambda cell: to_float(cell, True))
+    body = rows[1:]
+    data = {c: np.empty(len(body)) for c in wanted}
+    for r, row in enumerate(body):
+        line = numbers[r + 1]
         for c in wanted:
             j = idx[c]
             if j >= len(row):
                 problems.append(f"{name}: row {line}, column {c!r}: missing cell")
                 data[c][r] = np.nan
                 continue
-            cell = row[j].strip()
+            cell = row[j]
             try:
-                val = float(cell)
+                val = number(cell)
             except ValueError:
                 problems.append(f"{name}: row {line}, column {c!r}: {cell!r} is not a number")
                 data[c][r] = np.nan
                 continue
             if not math.isfinite(val):
                 problems.append(f"{name}: row {line}, column {c!r}: {cell} is not finite")
-            data[c][r] = val
+            data[c][r] = val * factor[c]
         if len(problems) > 20:
             problems.append("... (further problems not listed)")
             break
-    if not problems and len(rows) - 1 < 8:
-        problems.append(f"{name}: only {len(rows) - 1} data rows; at least 8 are needed")
+    if not problems and len(body) < 8:
+        problems.append(f"{name}: only {len(body)} data rows; at least 8 are needed")
     if not problems:
         t = data["time"]
         bad = np.nonzero(np.diff(t) <= 0.0)[0]
         for k in bad[:5]:
-            problems.append(f"{name}: row {k + 3}, column 'time': {t[k + 1]!r} s does not "
-                            f"increase (previous row {t[k]!r} s); time must be strictly "
-                            "increasing")
+            problems.append(f"{name}: row {numbers[k + 2]}, column 'time': "
+                            f"{float(t[k + 1])!r} s does not increase (previous row "
+                            f"{float(t[k])!r} s); time must be strictly increasing")
+        if len(bad) > 5:
+            problems.append(f"... ({len(bad) - 5} more rows where time does not increase)")
     if problems:
         raise DataError("\n".join(problems))
     return data
@@ -232,7 +277,9 @@ def check_meta(meta, where):
 
     Every key must be a sidecar key (``variant``, ``description``, ...,
     ``smoothing_window``, ``R_external``) or a parameter of an absorber FMU;
-    parameters must be finite numbers; ``smoothing_window`` a finite time > 0.
+    parameters must be finite numbers; ``smoothing_window`` a finite time > 0;
+    ``units`` an object of column: unit, each unit one of the column's
+    (:data:`COLUMNS`, :mod:`shockfmu.tables`).
 
     Parameters
     ----------
@@ -263,6 +310,18 @@ def check_meta(meta, where):
             problems.append(f"{where}: {k} = {val!r}: must be a number")
         elif not math.isfinite(val):
             problems.append(f"{where}: {k} = {val}: must be finite")
+    units = meta.get("units")
+    if units is not None:
+        if not isinstance(units, dict):
+            problems.append(f"{where}: units = {units!r}: must be an object of column: unit")
+        else:
+            for col, unit in units.items():
+                if col not in COLUMNS:
+                    problems.append(f"{where}: units: {col!r} is not a column "
+                                    f"({', '.join(COLUMNS)})")
+                elif not isinstance(unit, str) or scale_of(unit, COLUMNS[col]) is None:
+                    problems.append(f"{where}: units: {col} = {unit!r} is not one of "
+                                    f"{', '.join(units_of(COLUMNS[col]))}")
     sw = meta.get("smoothing_window")
     if isinstance(sw, (int, float)) and not isinstance(sw, bool) and math.isfinite(sw) \
             and not sw > 0:
@@ -297,10 +356,12 @@ def plausibility(rec):
     amp = 0.5 * float(np.ptp(rec.x))
     if amp > REFUSE_AMPLITUDE:
         raise DataError(f"{rec.name}: column 'displacement': half range {amp:g} m; no shock "
-                        "absorber moves that far (is it in mm? the data must be in metres)")
+                        "absorber moves that far (if it is in mm, say so in its header: "
+                        "'displacement [mm]')")
     if amp > WARN_AMPLITUDE:
         out.append(f"{rec.name}: column 'displacement': half range {amp:g} m is more than "
-                   f"{WARN_AMPLITUDE:g} m (is it in mm? the data must be in metres)")
+                   f"{WARN_AMPLITUDE:g} m (if it is in mm, say so in its header: "
+                   "'displacement [mm]')")
     vmax = float(np.max(np.abs(rec.v)))
     if vmax > WARN_SPEED:
         col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
@@ -629,8 +690,8 @@ def load(paths, **overrides):
     problems = []
     for p in paths:
         try:
-            cols = read_csv(p)
             meta = read_sidecar(p)
+            cols = read_csv(p, overrides.get("units") or meta.get("units"))
             meta.update({k: v for k, v in overrides.items() if v is not None})
             sw = meta.get("smoothing_window")
             rec = make_record(os.path.basename(p), cols, meta, sw)

@@ -14,10 +14,10 @@ Outputs the imposed extension ``x`` and its rate ``v`` as functions of time:
 Every output is a pure function of time, so the state is the time alone.
 """
 
-import csv
 import math
 
 from shockfmu.errors import ParameterError
+from shockfmu.tables import header_name, read_rows, scale_of, to_float, units_of
 from shockfmu.physics.unit import PortedUnit, Var, check_parameters
 
 WAVEFORMS = {0: "sine", 1: "chirp", 2: "multisine", 3: "csv"}
@@ -25,6 +25,9 @@ WAVEFORMS = {0: "sine", 1: "chirp", 2: "multisine", 3: "csv"}
 
 def read_profile_csv(path, column="displacement"):
     """Read ``time`` and ``column`` from a CSV file with a header row.
+
+    The dialects of :mod:`shockfmu.tables` are read (``;`` or tab with a decimal
+    comma, a byte-order mark, ``#`` comments, ``time [ms]``, ``displacement [mm]``).
 
     Parameters
     ----------
@@ -43,39 +46,47 @@ def read_profile_csv(path, column="displacement"):
     ParameterError
         Naming the file, the row and the column of the first bad cell.
     """
+    where = f"profile_file = {path!r}"
     try:
-        fh = open(path, newline="")
+        numbers, rows, delimiter = read_rows(path)
     except OSError as exc:
-        raise ParameterError(f"profile_file = {path!r}: cannot be read ({exc.strerror})") from None
-    with fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None:
-            raise ParameterError(f"profile_file = {path!r}: empty file")
-        header = [h.strip() for h in header]
-        for need in ("time", column):
-            if need not in header:
-                raise ParameterError(f"profile_file = {path!r}: missing column {need!r} "
-                                     f"(columns: {header})")
-        it, ix = header.index("time"), header.index(column)
-        ts, xs = [], []
-        for row_no, row in enumerate(reader, start=2):
-            if not row:
-                continue
-            try:
-                t, x = float(row[it]), float(row[ix])
-            except (ValueError, IndexError):
-                raise ParameterError(f"profile_file = {path!r}, row {row_no}: non-numeric or "
-                                     f"missing value in {row!r}") from None
-            if not (math.isfinite(t) and math.isfinite(x)):
-                raise ParameterError(f"profile_file = {path!r}, row {row_no}: NaN or infinite")
-            if ts and t <= ts[-1]:
-                raise ParameterError(f"profile_file = {path!r}, row {row_no}: time {t!r} does "
-                                     f"not increase (previous {ts[-1]!r})")
-            ts.append(t)
-            xs.append(x)
+        raise ParameterError(f"{where}: cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"{where}: not UTF-8 text") from None
+    if not rows:
+        raise ParameterError(f"{where}: empty file")
+    header = [header_name(h) for h in rows[0]]
+    names = [n for n, _ in header]
+    cols = []
+    for need, si in (("time", "s"), (column, "m")):
+        if need not in names:
+            raise ParameterError(f"{where}: missing column {need!r} "
+                                 f"(columns: {rows[0]})")
+        j = names.index(need)
+        k = scale_of(header[j][1], si)
+        if k is None:
+            raise ParameterError(f"{where}: column {need!r}: unit {header[j][1]!r} is not one "
+                                 f"of {', '.join(units_of(si))}")
+        cols.append((j, k))
+    (it, kt), (ix, kx) = cols
+    comma = delimiter != ","
+    ts, xs = [], []
+    for row_no, row in zip(numbers[1:], rows[1:]):
+        try:
+            t = to_float(row[it], comma) * kt
+            x = to_float(row[ix], comma) * kx
+        except (ValueError, IndexError):
+            raise ParameterError(f"{where}, row {row_no}: non-numeric or "
+                                 f"missing value in {row!r}") from None
+        if not (math.isfinite(t) and math.isfinite(x)):
+            raise ParameterError(f"{where}, row {row_no}: NaN or infinite")
+        if ts and t <= ts[-1]:
+            raise ParameterError(f"{where}, row {row_no}: time {t!r} does "
+                                 f"not increase (previous {ts[-1]!r})")
+        ts.append(t)
+        xs.append(x)
     if len(ts) < 2:
-        raise ParameterError(f"profile_file = {path!r}: needs at least two rows")
+        raise ParameterError(f"{where}: needs at least two rows")
     return ts, xs
 
 

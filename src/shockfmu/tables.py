@@ -95,7 +95,7 @@ def read_rows(path):
     Returns
     -------
     numbers : array.array of int
-        Line number (1 = first line of the file) of every row.
+        Line number [-] (1 = first line of the file) of every row.
     rows : list of list of str
         Stripped cells of every line; blank lines and comment lines (``#``) are
         left out.

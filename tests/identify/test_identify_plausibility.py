@@ -3,7 +3,9 @@
 Issue 10 item 8: displacement in mm read as m, a velocity beyond any absorber,
 ``smoothing_window`` of "abc", NaN or 1e300 in a sidecar, unknown sidecar keys,
 an all-zero force, a bad ``--out`` or ``--penalty``: each ends in one line
-naming the thing and the value (exit status 2), never a traceback.
+naming the thing and the value (exit status 2), never a traceback. So does a force
+or a voltage of the opposite sign (``shockfmu.identify.check_signs``), which before
+ran to "no effect pays" with every model at an NRMSE of 1.
 """
 
 import json
@@ -122,3 +124,38 @@ def test_set_unknown_name_and_non_number(tmp_path, capsys):
     assert rc == 2 and "unknown key 'c_damp'" in err
     rc, err = run(capsys, p, "--out", str(tmp_path / "o"), "--set", "smoothing_window=nan")
     assert rc == 2 and "must be finite" in err
+
+
+def _negated(folder, column):
+    """The README's bench example with one column's sign turned."""
+    import csv
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "docs" / "examples" / "rack_pinion_bench.csv"
+    rows = list(csv.reader(src.open()))
+    j = rows[0].index(column)
+    path = folder / f"neg_{column}.csv"
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(rows[0])
+        w.writerows(r[:j] + [repr(-float(r[j]))] + r[j + 1:] for r in rows[1:])
+    shutil.copy(src.with_suffix(".json"), path.with_suffix(".json"))
+    return str(path)
+
+
+def test_a_force_of_the_opposite_sign_is_refused(tmp_path, capsys):
+    # Before: "the baseline is enough; no effect pays" (force NRMSE 1.0), and an .ssv.
+    rc, err = run(capsys, _negated(tmp_path, "force"), "--out", str(tmp_path / "o"))
+    assert rc == 2 and not list((tmp_path / "o").glob("*.ssv"))
+    assert err.startswith("error: neg_force.csv: column 'force': the absorber gives out 22 J")
+    assert "(100% of the power that flows through it)" in err and "negate the column" in err
+
+
+def test_a_voltage_of_the_opposite_polarity_is_refused(tmp_path, capsys):
+    # Before: voltage NRMSE 1.0 for every model, and the force's backlash found weakly
+    # (score 0.034 against 3.135, held-out force NRMSE 0.17 against 0.022).
+    rc, err = run(capsys, _negated(tmp_path, "voltage"), "--out", str(tmp_path / "o"))
+    assert rc == 2 and not list((tmp_path / "o").glob("*.ssv"))
+    assert err.startswith("error: neg_voltage.csv: column 'voltage': correlation -1.00 with "
+                          "the voltage the shipped rack_pinion FMU gives for this motion")

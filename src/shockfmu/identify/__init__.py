@@ -81,6 +81,7 @@ def identify(paths, variant=None, out=None, penalty=None, progress=None, **overr
     from shockfmu.physics.registry import parameters as _fmu_parameters
 
     _fmu_parameters(variant, _cal.known(variant, meta))  # known constants the FMU accepts
+    check_signs(variant, meta, records)
     ctx = Context(records, meta)
     total = len(APPLICABLE[variant])
 
@@ -117,6 +118,74 @@ def identify(paths, variant=None, out=None, penalty=None, progress=None, **overr
         stage("writing", total)
         rep.write(out)
     return rep
+
+
+#: a force whose work over the record's whole cycles is below minus this fraction of the
+#: power that flows through the absorber (``int F v dt / int |F v| dt``) has the wrong sign
+REVERSED_POWER = 0.1
+#: a voltage whose correlation with the shipped FMU's voltage for the same motion is below
+#: minus this has the wrong polarity
+REVERSED_VOLTAGE = 0.5
+
+
+def check_signs(variant, meta, records):
+    """Refuse a force or a voltage whose sign is the opposite of the format's.
+
+    An absorber takes power in: over whole cycles ``int F v dt`` is what it
+    dissipates and harvests, positive whatever its model, so a force whose work is
+    negative there (below :data:`REVERSED_POWER` of ``int |F v| dt``) is measured
+    with the opposite sign. A voltage's sign is the generator's wiring: one whose
+    correlation with the shipped FMU's voltage for the same motion is below minus
+    :data:`REVERSED_VOLTAGE` has the opposite polarity (a rectifier's is one-signed,
+    a rack-pinion's follows the velocity). Fitted as they are, either leaves every
+    model at an NRMSE of 1 or more, and the report would say that nothing pays.
+
+    Parameters
+    ----------
+    variant : str
+        Variant name.
+    meta : dict
+        Known constants (sidecar and options).
+    records : list of Record
+        The data.
+
+    Raises
+    ------
+    DataError
+        Naming the file and the column, with the measure and what to do.
+    """
+    problems = []
+    pred = None
+    for rec in records:
+        if rec.force is not None:
+            cs = rec.cycle_starts
+            i0, i1 = (int(cs[0]), int(cs[-1])) if len(cs) >= 2 else (0, len(rec.t) - 1)
+            p = (rec.force * rec.v)[i0:i1 + 1]
+            pm, dt = 0.5 * (p[1:] + p[:-1]), np.diff(rec.t[i0:i1 + 1])
+            work, flow = float(np.sum(pm * dt)), float(np.sum(np.abs(pm) * dt))
+            if flow > 0.0 and work < -REVERSED_POWER * flow:
+                problems.append(
+                    f"{rec.name}: column 'force': the absorber gives out {-work:.4g} J over "
+                    f"the record's whole cycles ({-work / flow:.0%} of the power that flows "
+                    "through it), but an absorber takes power in: the force has the opposite "
+                    "sign of the format's (the force the rig applies, positive in the "
+                    "direction of 'displacement', so that force x velocity is power into the "
+                    "absorber); negate the column")
+        if rec.voltage is not None:
+            if pred is None:
+                p, i = _cal.default_fmu(variant, meta, records)
+                pred = [run(variant, p, i, r)["V"] for r in records]
+            vp = pred[records.index(rec)]
+            norm = math.sqrt(float(np.dot(rec.voltage, rec.voltage)) * float(np.dot(vp, vp)))
+            corr = float(np.dot(rec.voltage, vp)) / norm if norm > 0.0 else 0.0
+            if corr < -REVERSED_VOLTAGE:
+                problems.append(
+                    f"{rec.name}: column 'voltage': correlation {corr:.2f} with the voltage "
+                    f"the shipped {variant} FMU gives for this motion: the generator's "
+                    "polarity is the opposite of the FMU's V_gen (the voltage across the "
+                    "load); negate the column")
+    if problems:
+        raise DataError("\n".join(problems))
 
 
 #: a calibrated baseline within this factor of the noise floor leaves nothing to explain

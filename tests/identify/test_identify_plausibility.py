@@ -49,6 +49,7 @@ def test_displacement_in_mm_warns_and_names_the_column(tmp_path, capsys):
     assert rc == 0
     line = [x for x in err.splitlines() if x.startswith("warning:")]
     assert any("'displacement'" in x and "0.6 m" in x for x in line), err
+    assert len(line) == len(set(line)), err  # printed once, as the data are loaded
     assert not any("'velocity'" in x for x in line), err  # 5.7 m/s: below 10 m/s
 
 
@@ -159,3 +160,43 @@ def test_a_voltage_of_the_opposite_polarity_is_refused(tmp_path, capsys):
     assert rc == 2 and not list((tmp_path / "o").glob("*.ssv"))
     assert err.startswith("error: neg_voltage.csv: column 'voltage': correlation -1.00 with "
                           "the voltage the shipped rack_pinion FMU gives for this motion")
+
+
+def test_a_slow_bench_test_is_identified(tmp_path, capsys):
+    # A 0.1 Hz stroke (period 10 s): 3000 N s/m with 30 N of Coulomb friction, 1 N of noise.
+    # Before: "error: t_delay = 1.125 s: must be <= 1", the sensor delay's search range (0.15
+    # of the period) running past the FMU's bound.
+    t = np.arange(0.0, 40.0, 0.02)
+    v = 0.02 * 2 * math.pi * 0.1 * np.cos(2 * math.pi * 0.1 * t)
+    F = 3000.0 * v + 30.0 * np.sign(v) + np.random.default_rng(0).normal(0.0, 1.0, len(t))
+    path = tmp_path / "slow.csv"
+    np.savetxt(path, np.column_stack([t, 0.02 * np.sin(2 * math.pi * 0.1 * t), F]),
+               delimiter=",", header="time,displacement,force", comments="", fmt="%.10g")
+    (tmp_path / "slow.json").write_text(json.dumps({"variant": "viscous"}))
+    rc, err = run(capsys, str(path), "--out", str(tmp_path / "o"))
+    assert rc == 0, err
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert rep["verdict"] == "coulomb_friction"
+
+
+def test_time_in_ms_is_refused_before_the_fit(tmp_path, capsys):
+    # The README's 1 kHz bench example with its time in ms: 1 s between samples. Before, it
+    # ran into the same t_delay error; with that fixed, into core runs of 10^4 substeps a
+    # sample (minutes for one candidate).
+    import csv
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "docs" / "examples" / "rack_pinion_bench.csv"
+    rows = list(csv.reader(src.open()))
+    path = tmp_path / "ms.csv"
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(rows[0])
+        w.writerows([repr(1000.0 * float(r[0]))] + r[1:] for r in rows[1:])
+    shutil.copy(src.with_suffix(".json"), path.with_suffix(".json"))
+    rc, err = run(capsys, str(path), "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert err == ("error: ms.csv: column 'time': the motion's peak speed is 6.35e-05 m/s with "
+                   "1 s between samples; no bench test of a shock absorber is that slow (if "
+                   "time is in ms, say so in its header: 'time [ms]')\n")

@@ -34,7 +34,8 @@ from shockfmu.identify.report import Report
 __all__ = ["identify", "Report"]
 
 
-def identify(paths, variant=None, out=None, penalty=None, progress=None, **overrides):
+def identify(paths, variant=None, out=None, penalty=None, progress=None, warn=None,
+             **overrides):
     """Identify what a model of the absorber misses, from measured data.
 
     Parameters
@@ -55,6 +56,9 @@ def identify(paths, variant=None, out=None, penalty=None, progress=None, **overr
         ``"ranking <effect>"`` once per candidate, ``"extending"``,
         ``"calibrating with the core"``, ``"writing"``) with the count of
         candidates ranked and their number; for a status line.
+    warn : callable, optional
+        ``warn(message)`` with each plausibility warning of the data as soon as it
+        is loaded (``Report.warnings`` has them too), before the long stages.
     **overrides : dict
         Known parameters (``R_external`` [ohm], ``R_internal`` [ohm], ``k_e``,
         ...) and ``smoothing_window`` [s]; they override the sidecars.
@@ -73,6 +77,10 @@ def identify(paths, variant=None, out=None, penalty=None, progress=None, **overr
     if variant is not None:
         overrides["variant"] = variant
     records = load(paths, **overrides)
+    if warn is not None:
+        for rec in records:
+            for w in rec.warnings:
+                warn(w)
     meta = dict(records[0].meta)
     variant = meta.get("variant")
     if variant is None:

@@ -89,6 +89,11 @@ class _Status:
         self.stream.flush()
         self.drawn = True
 
+    def note(self, text):
+        """Print a line of its own (a warning) where the status line stands."""
+        self.close()
+        print(text, file=self.stream, flush=True)
+
     def close(self):
         """Clear the line, so that what follows starts on a clean one."""
         if self.drawn:
@@ -140,7 +145,8 @@ def main(argv=None):
         try:
             with OutputLock(args.out, holder="shockfmu identify"):
                 rep = identify(args.data, variant=args.variant, out=args.out,
-                               penalty=args.penalty, progress=status, **overrides)
+                               penalty=args.penalty, progress=status,
+                               warn=lambda w: status.note(f"warning: {w}"), **overrides)
         except ShockFMUError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -150,8 +156,6 @@ def main(argv=None):
             return interruption.status
         finally:
             status.close()
-    for w in rep.warnings:
-        print(f"warning: {w}", file=sys.stderr)
     print(rep.summary())
     ssv = os.path.join(args.out, f"{rep.variant}.ssv")
     print(f"report: {args.out}/report.html, parameter set: {ssv}")

@@ -263,6 +263,8 @@ _KNOWN_KEYS = _META_KEYS | {"smoothing_window", "R_external"}
 WARN_AMPLITUDE = 0.5  # m, displacement half range
 REFUSE_AMPLITUDE = 5.0  # m
 WARN_SPEED = 10.0  # m/s
+WARN_SLOW = 1.0e-3  # m/s, peak speed: slower than a bench test of a shock absorber
+REFUSE_SLOW = 1.0e-4  # m/s (a 1 kHz record whose time is in ms: 1 s between samples)
 WARN_FORCE = 1.0e5  # N
 
 
@@ -349,8 +351,8 @@ def plausibility(rec):
     Raises
     ------
     DataError
-        For a displacement half range over ``REFUSE_AMPLITUDE`` or a measured
-        signal that is zero in every row.
+        For a displacement half range over ``REFUSE_AMPLITUDE``, a peak speed under
+        ``REFUSE_SLOW`` or a measured signal that is zero in every row.
     """
     out = []
     amp = 0.5 * float(np.ptp(rec.x))
@@ -367,6 +369,16 @@ def plausibility(rec):
         col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
         out.append(f"{rec.name}: column {col}: peak {vmax:g} m/s is more than "
                    f"{WARN_SPEED:g} m/s (check the units of time and displacement)")
+    elif vmax < REFUSE_SLOW:
+        raise DataError(f"{rec.name}: column 'time': the motion's peak speed is {vmax:.3g} "
+                        f"m/s with {float(np.median(np.diff(rec.t))):.3g} s between samples; "
+                        "no bench test of a shock absorber is that slow (if time is in ms, "
+                        "say so in its header: 'time [ms]')")
+    elif vmax < WARN_SLOW:
+        col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
+        out.append(f"{rec.name}: column {col}: peak {vmax:.3g} m/s is less than "
+                   f"{WARN_SLOW:g} m/s, slower than a bench test of a shock absorber (if "
+                   "time is in ms, say so in its header: 'time [ms]')")
     for col, y in (("force", rec.force), ("voltage", rec.voltage), ("current", rec.current)):
         if y is None:
             continue

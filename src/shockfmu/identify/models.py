@@ -61,7 +61,11 @@ from collections import OrderedDict
 import numpy as np
 
 from shockfmu.physics import registry
+from shockfmu.physics.absorber import housing_parameters
 from shockfmu.physics.trajectory import drive
+
+#: the FMU's largest sensor delay [s] (its declared ``max``): the search stays inside it
+T_DELAY_MAX = next(v.max for v in housing_parameters() if v.name == "t_delay")
 
 EFFECTS = ("inertia", "viscous_friction", "coulomb_friction", "stribeck_friction",
            "backlash", "inductance", "asymmetric_damping", "clutch_engagement_lag",
@@ -560,7 +564,8 @@ class Model:
             out.append(Param("R_jounce", 0.1 * self.R_load, 30.0 * self.R_load,
                              1.5 * self.R_load))
         if "sensor_delay" in e:
-            out.append(Param("t_delay", 0.0, 0.15 * T, 0.01 * T, log=False))
+            hi = min(0.15 * T, T_DELAY_MAX)  # (a period over 6.7 s: the FMU's bound)
+            out.append(Param("t_delay", 0.0, hi, min(0.01 * T, 0.5 * hi), log=False))
         if self.contact:
             m = c.base.get("m_eq", 1.0)
             cc = c.base.get("C_eq", 1.0)
@@ -736,7 +741,7 @@ class Model:
         e = self.effects
         p = dict(self.base)
         b = {k: float(x) for k, x in beta.items()}
-        p["t_delay"] = min(max(float(th.get("t_delay", 0.0)), 0.0), 1.0)
+        p["t_delay"] = min(max(float(th.get("t_delay", 0.0)), 0.0), T_DELAY_MAX)
         for k in ("k_v", "F_c", "F_hyst", "F_offset"):
             if k in b:
                 p[k] = b[k] if k == "F_offset" else max(b[k], 0.0)

@@ -200,3 +200,16 @@ def test_time_in_ms_is_refused_before_the_fit(tmp_path, capsys):
     assert err == ("error: ms.csv: column 'time': the motion's peak speed is 6.35e-05 m/s with "
                    "1 s between samples; no bench test of a shock absorber is that slow (if "
                    "time is in ms, say so in its header: 'time [ms]')\n")
+
+
+def test_of_several_files_the_one_with_the_opposite_sign_is_named(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "docs" / "examples" / "rack_pinion_bench.csv"
+    good = tmp_path / "good.csv"
+    shutil.copy(src, good)
+    shutil.copy(src.with_suffix(".json"), good.with_suffix(".json"))
+    rc, err = run(capsys, str(good), _negated(tmp_path, "voltage"), "--out", str(tmp_path / "o"))
+    assert rc == 2
+    assert err.startswith("error: neg_voltage.csv: column 'voltage'") and "good.csv" not in err

@@ -164,7 +164,7 @@ def check_signs(variant, meta, records):
     """
     problems = []
     pred = None
-    for rec in records:
+    for k, rec in enumerate(records):
         if rec.force is not None:
             cs = rec.cycle_starts
             i0, i1 = (int(cs[0]), int(cs[-1])) if len(cs) >= 2 else (0, len(rec.t) - 1)
@@ -183,7 +183,7 @@ def check_signs(variant, meta, records):
             if pred is None:
                 p, i = _cal.default_fmu(variant, meta, records)
                 pred = [run(variant, p, i, r)["V"] for r in records]
-            vp = pred[records.index(rec)]
+            vp = pred[k]
             norm = math.sqrt(float(np.dot(rec.voltage, rec.voltage)) * float(np.dot(vp, vp)))
             corr = float(np.dot(rec.voltage, vp)) / norm if norm > 0.0 else 0.0
             if corr < -REVERSED_VOLTAGE:

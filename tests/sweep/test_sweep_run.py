@@ -134,15 +134,17 @@ system = "{(ROOT / 'ssp' / 'quarter_car_mmr.ssd').as_posix()}"
 stop_time = 0.5
 step = 2e-3
 [parameters."absorber.R_load"]
-values = [-1, 20]
+values = [0, 20]
 unit = "ohm"
 """)
+    # (0 is inside the declared min = 0, which the sweep file is checked against; the FMU
+    # refuses it, as it needs R_load > 0, which a modelDescription cannot declare)
     out = tmp_path / "bad"
     assert sweep_main([str(path), "--workers", "1", "--out", str(out), "--no-progress",
                        "--no-plots"]) == 1
     rows = read_runs(out).to_pylist()
     assert [r["status"] for r in rows] == ["failed", "ok"]
-    assert "R_load = -1" in rows[0]["error"] and rows[0]["P_avg"] is None
+    assert "R_load = 0" in rows[0]["error"] and rows[0]["P_avg"] is None
     assert rows[1]["P_avg"] > 0
 
 

@@ -105,6 +105,17 @@ seed = 4
     ('stop = 3\n', "unknown keys ['stop']"),
     ('time_limit = -1\n', "time_limit = -1 s: must be a number > 0 (wall time per run)"),
     ('time_limit = "1 h"\n', "time_limit = '1 h' s: must be a number > 0"),
+    # Outside the range the FMU declares: before, the sweep ran and each of those runs was a
+    # failed row with fmi2SetReal's error (a typo found the morning after an overnight sweep).
+    ('[parameters."absorber.R_load"]\nvalues = [5, -20, 80]\n',
+     "-20 ohm outside what the FMU declares for absorber.R_load (min = 0.0 ohm): every run "
+     "there would fail"),
+    ('[parameters."absorber.R_load"]\nvalues = [-0.02, 0.08]\nunit = "kohm"\n',
+     "-0.02 kohm outside what the FMU declares for absorber.R_load (min = 0.0 ohm)"),
+    ('[parameters."absorber.R_load"]\nmin = -5\nmax = 80\n[sampling]\nmethod = "lhs"\n'
+     'samples = 4\nseed = 1\n', "-5 ohm outside what the FMU declares for absorber.R_load"),
+    ('[fixed]\n"absorber.k_e" = -0.5\n', "[fixed]: -0.5 V.s/rad outside what the FMU "
+                                         "declares for absorber.k_e (min = 0.0 V.s/rad)"),
 ])
 def test_bad_sweep_files_name_the_problem(tmp_path, body, message):
     with pytest.raises(ParameterError) as err:

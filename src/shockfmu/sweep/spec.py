@@ -364,7 +364,10 @@ def load_sweep(path):
             problems.append(f"{where} [fixed]: {name} = {value!r}: must be a number or a string")
             continue
         if system is not None:
-            _check_variable(system, name, None, f"{where} [fixed]", problems)
+            factor = _check_variable(system, name, None, f"{where} [fixed]", problems)
+            if not isinstance(value, str):
+                _check_range(system, name, (float(value),), factor, None, f"{where} [fixed]",
+                             problems)
         fixed[name] = float(value) if not isinstance(value, str) else value
 
     params = []
@@ -473,6 +476,28 @@ def _check_variable(system, name, unit, where, problems):
     return factor
 
 
+def _check_range(system, name, numbers, factor, unit, where, problems):
+    """Each of ``numbers`` (in ``unit``, ``factor`` to the FMU's) inside the range the FMU
+    declares for ``name`` (its ``min``/``max``): a value outside fails every run at it."""
+    try:
+        fmu_unit, info = _fmu_unit(system, name)
+    except (OSError, ValueError):
+        return  # (_check_variable said so)
+    v = info.variables.get(name.partition(".")[2])
+    if v is None or factor is None:
+        return
+    lo = float(v.min) if v.min is not None else -math.inf
+    hi = float(v.max) if v.max is not None else math.inf
+    bad = [x for x in numbers if not lo <= x * factor <= hi]
+    if bad:
+        shown = unit or fmu_unit or "1"
+        span = (f"min = {v.min}" if v.max is None else f"max = {v.max}" if v.min is None
+                else f"min = {v.min}, max = {v.max}")
+        problems.append(f"{where}: {', '.join(f'{x:g}' for x in bad)} {shown} outside what "
+                        f"the FMU declares for {name} ({span} {fmu_unit or '1'}): every run "
+                        "there would fail")
+
+
 def _unit_factor(unit, target, system):
     """Factor from ``unit`` to ``target`` (both plain scalings), ``None`` if incompatible."""
     from shockfmu.ssp.units import KNOWN, conversion
@@ -559,6 +584,9 @@ def _parameter(name, table, system, where, problems):
         low, high = float(low), float(high)
     if factor is None:
         return None
+    if system is not None:
+        _check_range(system, name, values if values is not None else (low, high), factor, unit,
+                     where, problems)
     return Parameter(name=name, unit=unit, to_fmu=float(factor), values=values, low=low,
                      high=high, scale=scale, condition=condition)
 

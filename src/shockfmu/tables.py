@@ -32,8 +32,7 @@ import csv
 import itertools
 import re
 
-__all__ = ["SCALED", "header_name", "number_text", "read_rows", "scale_of", "sniff",
-           "to_float", "units_of"]
+__all__ = ["SCALED", "header_name", "read_rows", "scale_of", "sniff", "to_float", "units_of"]
 
 DELIMITERS = (",", ";", "\t")
 """Delimiters recognised, in the order that breaks a tie."""
@@ -182,8 +181,8 @@ def units_of(si):
     return [si] + [u for u, (base, _) in SCALED.items() if base == si]
 
 
-def number_text(cell, decimal_comma):
-    """A cell's text as Python reads a number: a decimal comma made a point.
+def to_float(cell, decimal_comma=False):
+    """A cell as a float; ``ValueError`` when it is not a number.
 
     Parameters
     ----------
@@ -195,26 +194,9 @@ def number_text(cell, decimal_comma):
 
     Returns
     -------
-    str
-    """
-    if decimal_comma and "," in cell and _DECIMAL_COMMA.match(cell):
-        return cell.replace(",", ".")
-    return cell
-
-
-def to_float(cell, decimal_comma=False):
-    """A cell as a float (:func:`number_text`); ``ValueError`` when it is not a number.
-
-    Parameters
-    ----------
-    cell : str
-        The stripped cell.
-    decimal_comma : bool
-        As for :func:`number_text`.
-
-    Returns
-    -------
     float
         The number [the cell's unit].
     """
-    return float(number_text(cell, decimal_comma))
+    if decimal_comma and "," in cell and _DECIMAL_COMMA.match(cell):
+        cell = cell.replace(",", ".")
+    return float(cell)

@@ -43,6 +43,7 @@ __all__ = [
     "Block",
     "DependencyGraph",
     "UnitInterface",
+    "declared_bound",
     "read_interface",
     "strongly_connected_components",
 ]
@@ -166,8 +167,8 @@ def read_interface(component):
         iface.variables[v.name] = (v.valueReference, v.type, v.causality, unit, v.start)
         if v.causality == "input":
             iface.inputs.append(v.name)
-            iface.ranges[v.name] = (_bound(component, v, "min", -math.inf),
-                                    _bound(component, v, "max", math.inf))
+            iface.ranges[v.name] = (declared_bound(component, v, "min", -math.inf),
+                                    declared_bound(component, v, "max", math.inf))
             of = getattr(v, "derivative", None)
             if of is not None and of.causality == "input" and of is not v:
                 iface.rates[v.name] = of.name
@@ -187,8 +188,30 @@ def read_interface(component):
     return iface
 
 
-def _bound(component, v, which, default):
-    """Declared ``min`` or ``max`` of variable ``v`` (or of its type) as a float."""
+def declared_bound(component, v, which, default):
+    """Declared ``min`` or ``max`` of variable ``v`` (or of its type) as a float.
+
+    Parameters
+    ----------
+    component : shockfmu.ssp.ssd.Component
+        The component (its ``name`` and ``source`` for the message).
+    v : fmpy.model_description.ScalarVariable
+        The variable.
+    which : {"min", "max"}
+        The attribute.
+    default : float
+        The value when neither the variable nor its type declares one [its unit].
+
+    Returns
+    -------
+    float
+        The bound [the variable's unit].
+
+    Raises
+    ------
+    CouplingError
+        When the declared text is not a number.
+    """
     text = getattr(v, which, None)
     if text is None and getattr(v, "declaredType", None) is not None:
         text = getattr(v.declaredType, which, None)

@@ -365,8 +365,8 @@ def plausibility(rec):
                    f"{WARN_AMPLITUDE:g} m (if it is in mm, say so in its header: "
                    "'displacement [mm]')")
     vmax = float(np.max(np.abs(rec.v)))
+    col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
     if vmax > WARN_SPEED:
-        col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
         out.append(f"{rec.name}: column {col}: peak {vmax:g} m/s is more than "
                    f"{WARN_SPEED:g} m/s (check the units of time and displacement)")
     elif vmax < REFUSE_SLOW:
@@ -375,7 +375,6 @@ def plausibility(rec):
                         "no bench test of a shock absorber is that slow (if time is in ms, "
                         "say so in its header: 'time [ms]')")
     elif vmax < WARN_SLOW:
-        col = "'velocity'" if not rec.velocity_derived else "'velocity' (from 'displacement')"
         out.append(f"{rec.name}: column {col}: peak {vmax:.3g} m/s is less than "
                    f"{WARN_SLOW:g} m/s, slower than a bench test of a shock absorber (if "
                    "time is in ms, say so in its header: 'time [ms]')")

@@ -63,7 +63,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shockfmu.errors import ParameterError
+from shockfmu.errors import ParameterError, ShockFMUError
 
 __all__ = ["METRICS", "Parameter", "Run", "SweepSpec", "load_sweep", "run_id"]
 
@@ -479,20 +479,27 @@ def _check_variable(system, name, unit, where, problems):
 def _check_range(system, name, numbers, factor, unit, where, problems):
     """Each of ``numbers`` (in ``unit``, ``factor`` to the FMU's) inside the range the FMU
     declares for ``name`` (its ``min``/``max``): a value outside fails every run at it."""
+    from shockfmu.cosim.graph import declared_bound
+
     try:
         fmu_unit, info = _fmu_unit(system, name)
     except (OSError, ValueError):
         return  # (_check_variable said so)
-    v = info.variables.get(name.partition(".")[2])
+    comp, _, var = name.partition(".")
+    v = info.variables.get(var)
     if v is None or factor is None:
         return
-    lo = float(v.min) if v.min is not None else -math.inf
-    hi = float(v.max) if v.max is not None else math.inf
+    try:  # the variable's own min/max or its declared type's, as the master reads them
+        lo = declared_bound(system.component(comp), v, "min", -math.inf)
+        hi = declared_bound(system.component(comp), v, "max", math.inf)
+    except ShockFMUError as exc:
+        problems.append(f"{where}: {exc}")
+        return
     bad = [x for x in numbers if not lo <= x * factor <= hi]
     if bad:
         shown = unit or fmu_unit or "1"
-        span = (f"min = {v.min}" if v.max is None else f"max = {v.max}" if v.min is None
-                else f"min = {v.min}, max = {v.max}")
+        span = (f"min = {lo!r}" if hi == math.inf else f"max = {hi!r}" if lo == -math.inf
+                else f"min = {lo!r}, max = {hi!r}")
         problems.append(f"{where}: {', '.join(f'{x:g}' for x in bad)} {shown} outside what "
                         f"the FMU declares for {name} ({span} {fmu_unit or '1'}): every run "
                         "there would fail")

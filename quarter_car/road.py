@@ -38,9 +38,11 @@ Kinds (parameter ``kind``)
     Two columns, ``csv_axis = 0``: time [s] and height, ``csv_axis = 1``:
     distance [m] and height; the height is multiplied by ``csv_scale`` (e.g.
     1e-3 for mm). Linear interpolation, end values held outside the record.
-    Separators: comma, semicolon, tab or blanks; lines that do not start
-    with two numbers (headers, ``#`` comments) are skipped. The path is the
-    string parameter ``profile_file``.
+    Separators: comma, semicolon, tab or blanks; lines before the first two
+    numbers (a header) and ``#`` comments are skipped. A unit in the header
+    (``distance [m],height [mm]``, ``time [ms]``) scales its column to SI; one
+    that contradicts ``csv_axis``, or a height unit with ``csv_scale != 1``,
+    is refused. The path is the string parameter ``profile_file``.
 
 Outputs are ``z_r`` [m] and ``dz_r`` [m/s] at the unit's time; both are pure
 functions of the parameters and ``t``, so the only state is ``t``.
@@ -54,7 +56,7 @@ import random
 from shockfmu.errors import DataError, ParameterError
 from shockfmu.physics.constants import MPH
 from shockfmu.physics.unit import PortedUnit, Var, check_parameters
-from shockfmu.tables import read_rows, to_float
+from shockfmu.tables import factor_to_si, header_names, read_rows, scale_of, to_float
 
 N0 = 0.1  # reference spatial frequency [cycle/m]
 GD0_A = 16e-6  # Gd(n0) of class A [m^3]
@@ -218,7 +220,7 @@ def unit_table(seed, n_points, dx, n_lo, n_hi, w):
     return tab
 
 
-def read_profile_csv(path, scale=1.0):
+def read_profile_csv(path, scale=1.0, axis="s"):
     """Read a two-column profile (abscissa, height) from a CSV file.
 
     The first two cells of every line, split at the file's delimiter (``,``, ``;``
@@ -226,23 +228,33 @@ def read_profile_csv(path, scale=1.0):
     or at blanks. Lines before the first numeric one (a header) and comment lines
     (``#``) are passed over; after it, every line must hold two numbers.
 
+    A unit in the header's first two cells (``distance [m]``, ``time [ms]``,
+    ``height [mm]``) scales the column to SI: the abscissa's must be one of
+    ``axis``'s, the height's a length. ``scale`` then multiplies the heights in
+    metres; with a header that gives the height in another unit than metres it
+    must be 1 (it would scale them twice).
+
     Parameters
     ----------
     path : str
         File path.
     scale : float
         Factor applied to the heights [-].
+    axis : str
+        SI unit of the abscissa: ``"s"`` (time, ``csv_axis = 0``) or ``"m"``
+        (distance, ``csv_axis = 1``).
 
     Returns
     -------
     (list of float, list of float)
-        Abscissae (strictly increasing) [m] and heights [m, times scale].
+        Abscissae (strictly increasing) [axis] and heights [m, times scale].
 
     Raises
     ------
     DataError
         When the file has fewer than two rows, a line after the first numeric one
-        does not hold two numbers, or the abscissa does not increase.
+        does not hold two numbers, the abscissa does not increase, or the header's
+        units are not the columns' (naming the unit and the parameter to change).
     """
     xs = []
     zs = []
@@ -253,27 +265,63 @@ def read_profile_csv(path, scale=1.0):
     except UnicodeDecodeError:
         raise DataError(f"profile_file = {path!r}: not UTF-8 text") from None
     comma = delimiter != ","
-    for lineno, fields in zip(numbers, rows):
-        if len(fields) == 1:
-            fields = fields[0].split()
+    header = None  # (line number, cells) of the last line before the data
+    for lineno, cells in zip(numbers, rows):
+        fields = cells[0].split() if len(cells) == 1 else cells
         try:
             a = to_float(fields[0], comma)
             b = to_float(fields[1], comma)
         except (ValueError, IndexError):
             if not xs:
-                continue  # a header
+                header = (lineno, cells)  # (header_names splits one cell at its blanks)
+                continue
             raise DataError(f"{path}:{lineno}: {' '.join(fields)!r} does not hold two "
                             "numbers (abscissa, height)") from None
+        if not xs:
+            k_axis, k_height = _header_factors(path, header, axis, scale)
+        a *= k_axis
         if not (math.isfinite(a) and math.isfinite(b)):
             raise DataError(f"{path}:{lineno}: non-finite value")
         if xs and not a > xs[-1]:
             raise DataError(f"{path}:{lineno}: abscissa {a:g} does not increase "
                             f"(previous {xs[-1]:g})")
         xs.append(a)
-        zs.append(b * scale)
+        zs.append(b * k_height)
     if len(xs) < 2:
         raise DataError(f"profile_file = {path!r}: needs at least two numeric rows")
     return xs, zs
+
+
+_AXES = {"s": ("a time", "time [s]", 0), "m": ("a distance", "distance [m]", 1)}
+
+
+def _header_factors(path, header, axis, scale):
+    """Factors to SI of the abscissa and of the heights (``scale`` included) from the header."""
+    if header is None:
+        return 1.0, scale
+    lineno, cells = header
+    named = header_names(cells)[:2]
+    k = [1.0, 1.0]
+    for j, (name, unit) in enumerate(named):
+        si = axis if j == 0 else "m"
+        if j == 0 and scale_of(unit, si) is None:
+            other = "m" if axis == "s" else "s"
+            if scale_of(unit, other) is not None:
+                what, _, _ = _AXES[other]
+                _, reads, n = _AXES[axis]
+                raise DataError(
+                    f"{path}:{lineno}: column {name!r} is in {unit!r}, {what}, but csv_axis "
+                    f"= {n} reads the first column as {reads}; set csv_axis = {1 - n}")
+        try:
+            k[j] = factor_to_si(unit, si)
+        except ValueError as exc:
+            raise DataError(f"{path}:{lineno}, column {name!r}: {exc}") from None
+        if j == 1 and k[j] != 1.0 and scale != 1.0:
+            raise DataError(
+                f"{path}:{lineno}: the header gives column {name!r} in {unit!r} (read as m) "
+                f"and csv_scale = {scale:g} scales it again; set csv_scale = 1, or take the "
+                "unit out of the header")
+    return k[0], k[1] * scale
 
 
 class RoadProfile(PortedUnit):
@@ -355,7 +403,8 @@ class RoadProfile(PortedUnit):
         Var("bump_position", "m", "Distance at which the bump starts", 5.0),
         Var("csv_axis", "1", "Abscissa of the CSV profile: 0 time [s], 1 distance [m]", 0.0,
             min=0.0, max=1.0),
-        Var("csv_scale", "1", "Factor applied to the CSV heights (e.g. 1e-3 for mm)", 1.0),
+        Var("csv_scale", "1", "Factor applied to the CSV heights in m (e.g. 1e-3 for mm "
+            "without a unit in the header)", 1.0),
     )
     STRING_PARAMETERS = (
         ("profile_file", "Path of a CSV file with two columns: time [s] or distance [m], "
@@ -409,7 +458,8 @@ class RoadProfile(PortedUnit):
         elif self.kind == CSV:
             if not profile_file:
                 raise ParameterError("profile_file = '': kind 4 (CSV) needs a file")
-            self._xs, self._zs = read_profile_csv(profile_file, p["csv_scale"])
+            self._xs, self._zs = read_profile_csv(profile_file, p["csv_scale"],
+                                                 "m" if self._csv_distance else "s")
         self.outputs = [0.0, 0.0]
         self.inputs = []
         self.reset()

@@ -174,3 +174,53 @@ def test_bad_sidecar_units_are_named(tmp_path, units, match):
     (tmp_path / "a.json").write_text(json.dumps({"variant": "viscous", "units": units}))
     with pytest.raises(DataError, match=match):
         load(p)
+
+
+# The road profile's header. Before, every line ahead of the first numeric one was passed
+# over, units and all: "distance [m],height [mm]" replayed a road 1000 times too high, and
+# "time [s],..." read with csv_axis = 1 (distance) replayed it at another speed, each
+# without a word.
+_ROAD_SI = "0,0\n2,0.04\n4,-0.02\n"  # distance [m], height [m]
+
+
+def _road(tmp_path, text, **params):
+    return RoadProfile(kind=KINDS["csv"], profile_file=_write(tmp_path / "road.csv", text),
+                       **params)
+
+
+@pytest.mark.parametrize("text, params", [
+    ("distance [m],height [mm]\n0,0\n2,40\n4,-20\n", {"csv_axis": 1}),
+    ("Distance (km);Height [cm]\n0;0\n0,002;4\n0,004;-2\n", {"csv_axis": 1}),
+    ("# profilometer\ns [m]  z [mm]\n0 0\n2 40\n4 -20\n", {"csv_axis": 1}),
+    ("time [ms],height [mm]\n0,0\n500,40\n1000,-20\n", {"csv_axis": 0}),
+], ids=["mm", "km_cm_semicolon", "blanks", "time_ms"])
+def test_road_profile_header_units_scale_the_columns(tmp_path, text, params):
+    ref = _road(tmp_path, "distance_m,height_m\n" + _ROAD_SI, csv_axis=1, V=4.0)
+    road = _road(tmp_path, text, V=4.0, **params)
+    for t in (0.1, 0.25, 0.6, 0.9):  # 0.4 ... 3.6 m at 4 m/s; time_ms: 0 ... 1 s
+        assert road.at(t) == pytest.approx(ref.at(t), rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("text, params, match", [
+    ("time [s],height [m]\n" + _ROAD_SI, {"csv_axis": 1},
+     r"road.csv:1: column 'time' is in 's', a time, but csv_axis = 1 reads the first column "
+     r"as distance \[m\]; set csv_axis = 0"),
+    ("distance [m],height [m]\n" + _ROAD_SI, {},
+     r"column 'distance' is in 'm', a distance, but csv_axis = 0 reads the first column as "
+     r"time \[s\]; set csv_axis = 1"),
+    ("distance [m],force [N]\n" + _ROAD_SI, {"csv_axis": 1},
+     r"road.csv:1, column 'force': unit 'N' is not one of m, km, cm, mm"),
+    ("distance [m],height [mm]\n" + _ROAD_SI, {"csv_axis": 1, "csv_scale": 1e-3},
+     r"the header gives column 'height' in 'mm' \(read as m\) and csv_scale = 0.001 scales it "
+     r"again"),
+], ids=["time_read_as_distance", "distance_read_as_time", "not_a_length", "scaled_twice"])
+def test_road_profile_header_that_contradicts_the_parameters_is_named(tmp_path, text, params,
+                                                                       match):
+    with pytest.raises(DataError, match=match):
+        _road(tmp_path, text, **params)
+
+
+def test_road_profile_scale_still_applies_to_a_header_without_units(tmp_path):
+    road = _road(tmp_path, "distance,height\n0,0\n2,40\n4,-20\n", csv_axis=1, V=4.0,
+                 csv_scale=1e-3)
+    assert road.at(0.25)[0] == pytest.approx(0.02)

@@ -25,6 +25,8 @@ Examples
 ';'
 >>> scale_of("mm", "m")
 0.001
+>>> factor_to_si("kN", "N")
+1000.0
 """
 
 import array
@@ -32,7 +34,8 @@ import csv
 import itertools
 import re
 
-__all__ = ["SCALED", "header_name", "read_rows", "scale_of", "sniff", "to_float", "units_of"]
+__all__ = ["SCALED", "factor_to_si", "header_name", "header_names", "read_rows", "scale_of",
+           "sniff", "to_float", "units_of"]
 
 DELIMITERS = (",", ";", "\t")
 """Delimiters recognised, in the order that breaks a tie."""
@@ -63,6 +66,7 @@ SCALED = {
 }
 
 _UNIT = re.compile(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$")
+_BLANK_HEADER = re.compile(r"[^\s\[(]+(?:\s*[\[(][^\])]*[\])])?")
 _DECIMAL_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
 
 
@@ -144,6 +148,31 @@ def header_name(text):
     return text.lower(), None
 
 
+def header_names(cells):
+    """:func:`header_name` of every cell; one cell holding blanks is split at them first.
+
+    A table separated by blanks (``s [m]  z [mm]``) reads as one cell a line; its
+    names are split so that a unit in brackets stays with its name.
+
+    Parameters
+    ----------
+    cells : list of str
+        A header row as :func:`read_rows` gives it.
+
+    Returns
+    -------
+    list of (str, str or None)
+
+    Examples
+    --------
+    >>> header_names(["s [m]  z (mm)"])
+    [('s', 'm'), ('z', 'mm')]
+    """
+    if len(cells) == 1:
+        cells = _BLANK_HEADER.findall(cells[0])
+    return [header_name(c) for c in cells]
+
+
 def scale_of(unit, si):
     """Factor from ``unit`` to the SI unit ``si``, or ``None`` if it is not one of ``si``.
 
@@ -163,6 +192,32 @@ def scale_of(unit, si):
         return 1.0
     target = SCALED.get(unit)
     return target[1] if target is not None and target[0] == si else None
+
+
+def factor_to_si(unit, si):
+    """Like :func:`scale_of`, but a unit that is not one of ``si``'s raises.
+
+    Parameters
+    ----------
+    unit : str or None
+        A header's unit (``None``: the SI unit).
+    si : str
+        The column's SI unit.
+
+    Returns
+    -------
+    float
+        The factor [-]: SI value = factor x value in ``unit``.
+
+    Raises
+    ------
+    ValueError
+        ``unit 'N' is not one of m, km, ...``: the caller names the file and column.
+    """
+    k = scale_of(unit, si)
+    if k is None:
+        raise ValueError(f"unit {unit!r} is not one of {', '.join(units_of(si))}")
+    return k
 
 
 def units_of(si):

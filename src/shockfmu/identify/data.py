@@ -44,7 +44,7 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from shockfmu.errors import DataError
-from shockfmu.tables import header_name, read_rows, scale_of, to_float, units_of
+from shockfmu.tables import factor_to_si, header_name, read_rows, scale_of, to_float, units_of
 
 VARIANTS = ("rack_pinion", "mmr", "ball_screw_mmr", "viscous")
 REQUIRED = ("time", "displacement")
@@ -165,12 +165,10 @@ def read_csv(path, units=None):
                             f"{unit!r}, the sidecar's units say {given!r}")
             continue
         unit = unit if unit is not None else given
-        k = scale_of(unit, COLUMNS[col])
-        if k is None:
-            problems.append(f"{name}: row {header_line}, column {col!r}: unit {unit!r} is not "
-                            f"one of {', '.join(units_of(COLUMNS[col]))}")
-            continue
-        idx[col], factor[col] = j, k
+        try:
+            idx[col], factor[col] = j, factor_to_si(unit, COLUMNS[col])
+        except ValueError as exc:
+            problems.append(f"{name}: row {header_line}, column {col!r}: {exc}")
     for col in REQUIRED:
         if col not in named:
             problems.append(f"{name}: missing column {col!r} (header: {shown}; expected "

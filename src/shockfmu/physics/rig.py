@@ -17,7 +17,7 @@ Every output is a pure function of time, so the state is the time alone.
 import math
 
 from shockfmu.errors import ParameterError
-from shockfmu.tables import header_name, read_rows, scale_of, to_float, units_of
+from shockfmu.tables import factor_to_si, header_name, read_rows, to_float
 from shockfmu.physics.unit import PortedUnit, Var, check_parameters
 
 WAVEFORMS = {0: "sine", 1: "chirp", 2: "multisine", 3: "csv"}
@@ -63,11 +63,10 @@ def read_profile_csv(path, column="displacement"):
             raise ParameterError(f"{where}: missing column {need!r} "
                                  f"(columns: {rows[0]})")
         j = names.index(need)
-        k = scale_of(header[j][1], si)
-        if k is None:
-            raise ParameterError(f"{where}: column {need!r}: unit {header[j][1]!r} is not one "
-                                 f"of {', '.join(units_of(si))}")
-        cols.append((j, k))
+        try:
+            cols.append((j, factor_to_si(header[j][1], si)))
+        except ValueError as exc:
+            raise ParameterError(f"{where}: column {need!r}: {exc}") from None
     (it, kt), (ix, kx) = cols
     comma = delimiter != ","
     ts, xs = [], []

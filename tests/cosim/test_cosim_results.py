@@ -141,3 +141,33 @@ def test_progress_bar_only_after_the_delay():
     bar.update(5.0)
     bar.close()
     assert quiet.getvalue() == ""
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def _drive(stream, wall=600.0, tick=0.05):
+    """A run of ``wall`` seconds reporting every ``tick`` s of a fake clock."""
+    clock = [0.0]
+    bar = ProgressBar(0.0, 600.0, stream=stream, clock=lambda: clock[0])
+    while clock[0] < wall:
+        clock[0] += tick
+        bar.update(clock[0])
+    bar.close()
+    return stream.getvalue()
+
+
+def test_progress_bar_in_a_log_file_is_a_line_every_ten_seconds():
+    # Before: a run logged to a file (a batch job's ``> log 2>&1``) wrote a redraw every
+    # 0.2 s joined by carriage returns: here 2800 of them, one line of 239 kB, for ten
+    # minutes of wall time.
+    text = _drive(io.StringIO())
+    lines = text.splitlines()
+    assert "\r" not in text
+    assert 59 <= len(lines) <= 61, len(lines)  # (600 - 2 s delay) / 10 s, and the last
+    assert lines[-1] == "[" + "#" * 30 + "] 100.0%  t = 600 / 600 s  elapsed 600 s  eta 0 s"
+    on_a_terminal = _drive(_Terminal())
+    assert on_a_terminal.count("\r") > 2000  # at most every 0.2 s
+    assert on_a_terminal.endswith("] 100.0%  t = 600 / 600 s  elapsed 600 s  eta 0 s \n")

@@ -1215,7 +1215,11 @@ def plot_result(result, out_dir, prefix="cosim"):
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr that appears only for long runs.
+    """A progress bar on stderr that appears only for long runs.
+
+    On a terminal it is one line, redrawn in place at most every 0.2 s; in a file
+    or a pipe (a batch job's log) it is a line of its own every ``every`` seconds
+    and at the end, so that the log reads as a record, not as one line of redraws.
 
     Parameters
     ----------
@@ -1227,48 +1231,68 @@ class ProgressBar:
         Wall-clock seconds before the bar is first drawn.
     stream : file, optional
         Default ``sys.stderr``.
+    width : int
+        Characters of the bar.
+    every : float
+        Wall-clock seconds between lines when ``stream`` is not a terminal.
+    clock : callable, optional
+        Wall clock [s]; default ``time.perf_counter``.
     """
 
-    def __init__(self, t0, t1, enabled=True, delay=2.0, stream=None, width=30):
+    def __init__(self, t0, t1, enabled=True, delay=2.0, stream=None, width=30, every=10.0,
+                 clock=None):
         self.t0, self.t1 = float(t0), float(t1)
         self.enabled = enabled
         self.delay = delay
         self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.width = width
-        self.start = _time.perf_counter()
-        self.last = 0.0
+        self.every = 0.2 if self.tty else every
+        self.clock = clock if clock is not None else _time.perf_counter
+        self.start = self.clock()
+        self.last = -math.inf
         self.drawn = False
+        self.t = self.drawn_t = self.t0
 
     def update(self, t):
         """Report that the simulation reached time ``t``.
 
         The bar is drawn only after ``delay`` wall-clock seconds and then at
-        most every 0.2 s.
+        most every 0.2 s on a terminal, every ``every`` s elsewhere.
 
         Parameters
         ----------
         t : float
             Simulated time reached [s].
         """
+        self.t = t
         if not self.enabled:
             return
-        now = _time.perf_counter()
-        if now - self.start < self.delay or now - self.last < 0.2:
+        now = self.clock()
+        if now - self.start < self.delay or now - self.last < self.every:
             return
-        self.last = now
+        self._draw(now, t)
+
+    def _draw(self, now, t):
+        self.last, self.drawn_t = now, t
         frac = min(1.0, max(0.0, (t - self.t0) / (self.t1 - self.t0)))
         n = int(round(frac * self.width))
         elapsed = now - self.start
         eta = elapsed * (1.0 - frac) / frac if frac > 0 else float("nan")
         bar = "#" * n + "-" * (self.width - n)
-        self.stream.write(f"\r[{bar}] {100 * frac:5.1f}%  t = {t:.4g} / {self.t1:.4g} s  "
-                          f"elapsed {elapsed:.0f} s  eta {eta:.0f} s ")
+        text = (f"[{bar}] {100 * frac:5.1f}%  t = {t:.4g} / {self.t1:.4g} s  "
+                f"elapsed {elapsed:.0f} s  eta {eta:.0f} s")
+        self.stream.write(f"\r{text} " if self.tty else text + "\n")
         self.stream.flush()
         self.drawn = True
 
     def close(self):
-        """End the line if the bar was drawn."""
-        if self.drawn:
+        """End the bar, if it was drawn, with the time last reported."""
+        if not self.drawn:
+            return
+        if self.drawn_t != self.t:
+            self._draw(self.clock(), self.t)
+        if self.tty:
             self.stream.write("\n")
             self.stream.flush()
-            self.drawn = False
+        self.drawn = False

@@ -142,7 +142,9 @@ def build_parser(prog="shockfmu cosim"):
     ap.add_argument("--settle", type=_non_negative_float, default=0.0,
                     help="seconds at the start left out of the RMS figures")
     ap.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (on a terminal it redraws in place; in a log, a "
+                         "line every 10 s)")
     ap.add_argument("--timings", action="store_true",
                     help="print the wall time of each phase on stderr")
     return ap

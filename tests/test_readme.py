@@ -93,6 +93,11 @@ def matches(expected, got):
 
 BLOCKS = console_blocks(README.read_text(encoding="utf-8"))
 COMMANDS = [(line, cmd, out) for line, pairs in BLOCKS for cmd, out in pairs]
+# A console block is one shell session: a command may read what the ones above it in
+# its block wrote (``head -3 viscous.csv`` after ``fmpy simulate ... viscous.csv``), and
+# the tests of one block can land on different xdist workers, each with its own folder.
+BEFORE = {(line, cmd): tuple(c for c, _ in pairs[:k]) for line, pairs in BLOCKS
+          for k, (cmd, _) in enumerate(pairs)}
 
 
 @pytest.fixture(scope="module")
@@ -123,6 +128,8 @@ def test_the_readme_has_console_blocks():
                          ids=[f"README.md:{line}:{cmd.split(' --')[0][:40]}"
                               for line, cmd, _ in COMMANDS])
 def test_readme_console_output(workdir, line, cmd, expected):
+    for before in BEFORE[line, cmd]:  # (each runs once in a worker: _run is cached)
+        _run(before, str(workdir))
     got = _run(cmd, str(workdir))
     if not matches(expected, got):
         diff = doctest.OutputChecker().output_difference(

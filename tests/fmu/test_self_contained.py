@@ -174,3 +174,48 @@ def test_instances_stepped_from_different_threads_give_the_sequential_outputs(fm
         ref = hosts.run_fmpy(fmu, run, ["F"], STEP)["F"]
         assert [row[i] for row in got] == pytest.approx(ref, rel=1e-12, abs=1e-9)
         assert max(map(abs, ref)) > 1.0
+
+
+RELOAD_HOST = build.Path(__file__).with_name("reload_host.c")
+
+
+@pytest.mark.parametrize("variant, other", [("mmr", "viscous"), ("viscous", "mmr")])
+def test_an_instance_outlives_the_host_closing_its_binary(fmus, tmp_path, variant, other):
+    # ecos loads an FMU's binary again for every instance and closes the handle it loaded
+    # before. On the full car (four instances of the absorber FMU, after the car's)
+    # `ecos simulate --path fmus/systems/full_car_mmr.ssp` crashed (rc 139) in pythonfmu's
+    # fmi2SetupExperiment of the first absorber: the front had been unloaded with its copy
+    # of pythonfmu's library, under the instance that copy had made. Here instance A lives
+    # through the same (reload_host.c, after an instance of another FMU): both instances
+    # must run and give fmpy's numbers. Before: rc 139, no step done.
+    import math
+
+    from fmpy import read_model_description
+
+    cc = hosts.find_c_compiler()
+    exe = tmp_path / "reload_host"
+    subprocess.run([*cc, "-std=c99", "-O2", "-Wall", "-o", str(exe), str(RELOAD_HOST),
+                    "-ldl", "-lm"], check=True)
+    args = []
+    for name in (variant, other):
+        where = tmp_path / name
+        with zipfile.ZipFile(fmus[name]) as zf:
+            zf.extractall(where)
+        md = read_model_description(str(fmus[name]))
+        args.append((str(where), md.coSimulation.modelIdentifier, md.guid))
+        if name == variant:
+            vr = {v.name: v.valueReference for v in md.modelVariables}
+    n = 200
+    proc = subprocess.run([str(exe), *args[0], repr(STEP), str(vr["x"]), str(vr["v"]),
+                           str(vr["F"]), str(n), *args[1]], env=hosts.BARE_ENVIRONMENT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"rc {proc.returncode}: {proc.stderr[-2000:]}"
+    rows = [list(map(float, line.split())) for line in proc.stdout.splitlines()]
+    assert len(rows) == n
+    w = 2 * math.pi * 2.0
+    run = {"x": [0.02 * math.sin(w * k * STEP) for k in range(n)],
+           "v": [0.02 * w * math.cos(w * k * STEP) for k in range(n)]}
+    ref = hosts.run_fmpy(fmus[variant], run, ["F"], STEP)["F"]
+    for i in range(2):
+        assert [row[i] for row in rows] == pytest.approx(ref, rel=1e-12, abs=1e-9)
+    assert max(map(abs, ref)) > 1.0

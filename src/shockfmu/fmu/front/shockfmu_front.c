@@ -17,7 +17,12 @@
  *   3. gives each host thread one Python thread state for as long as the
  *      thread lives, so that pythonfmu's PyGILState_Ensure/Release around
  *      every call find one instead of creating and destroying a thread state
- *      (and its frame stack) on each call.
+ *      (and its frame stack) on each call;
+ *   4. stays loaded from its first instance to the end of the process, with
+ *      pythonfmu's library: a host may close the handle an instance was made
+ *      with while the instance lives (ecos loads the binary again for each
+ *      instance of an FMU and closes the one before), and the instance's
+ *      objects are pythonfmu's library's.
  *
  * In a Python host (fmpy, libcosimpy) the running interpreter is used, as
  * pythonfmu alone would. When the recorded interpreter is missing,
@@ -185,6 +190,17 @@ static int own_directory(char *out, size_t n)
     memcpy(out, info.dli_fname, len);
     out[len] = '\0';
     return 0;
+}
+
+/* Keep this library (and so pythonfmu's, which it holds) loaded until the process
+ * ends, whatever the host closes. Without it, ecos's fourth absorber of the full car
+ * unloaded the library under the first three, and the copy of pythonfmu's library
+ * that had made their objects went with it: the next call on the first crashed. */
+static void pin_self(void)
+{
+    Dl_info info;
+    if (dladdr((void *)&pin_self, &info) != 0 && info.dli_fname != NULL)
+        (void)dlopen(info.dli_fname, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
 }
 
 /* Path of the resources folder from fmuResourceLocation (a file: URI), else
@@ -418,13 +434,9 @@ __attribute__((destructor)) static void front_unload(void)
         pthread_key_delete(g_tstate_key);
         g_key_made = 0;
     }
-    /* pythonfmu's library goes with the front, as it went when it was the FMU's
-     * binary: its static objects are destroyed now, while the interpreter is
-     * alive, not at process exit after a Python host has finalised it. */
-    if (g_inner != NULL) {
-        dlclose(g_inner);
-        g_inner = NULL;
-    }
+    /* Once an instance was made (pin_self) this runs at process exit only, and
+     * pythonfmu's library is left to the exit's own unloading: its late
+     * finalizePythonInterpreter then finds nothing (g_inner_release). */
 }
 
 /* ---- the FMI functions ----------------------------------------------------- */
@@ -497,8 +509,11 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
             g_python_ready = 1;
         }
     }
-    if (ok && g_inner == NULL)
+    if (ok && g_inner == NULL) {
         ok = load_inner(msg, sizeof msg) == 0;
+        if (ok)
+            pin_self();
+    }
     pthread_mutex_unlock(&g_lock);
     if (!ok) {
         log_error(functions, instanceName, msg);

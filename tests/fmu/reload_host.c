@@ -15,62 +15,12 @@
  */
 #define _DEFAULT_SOURCE /* MAP_ANONYMOUS */
 
-#include <dlfcn.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/mman.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef void (*Logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-typedef struct {
-    Logger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} Callbacks;
-
-static fmi2Component (*instantiate)(const char *, int, const char *, const char *,
-                                    const Callbacks *, int, int);
-static fmi2Status (*setup)(fmi2Component, int, double, double, int, double);
-static fmi2Status (*enter)(fmi2Component), (*exit_)(fmi2Component);
-static fmi2Status (*set_real)(fmi2Component, const fmi2ValueReference *, size_t, const double *);
-static fmi2Status (*get_real)(fmi2Component, const fmi2ValueReference *, size_t, double *);
-static fmi2Status (*do_step)(fmi2Component, double, double, int);
-static fmi2Status (*terminate)(fmi2Component);
-static void (*free_instance)(fmi2Component);
-
-static void logger(void *e, const char *name, fmi2Status s, const char *c, const char *m, ...)
-{
-    (void)e; (void)c;
-    if (s == fmi2OK)
-        return;
-    va_list ap;
-    va_start(ap, m);
-    fprintf(stderr, "[%s] ", name);
-    vfprintf(stderr, m, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
-
-static void *load(const char *path)
-{
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "%s\n", dlerror());
-        exit(2);
-    }
-#define SYM(v, name) *(void **)(&v) = dlsym(lib, name); if (!v) exit(2);
-    SYM(instantiate, "fmi2Instantiate") SYM(setup, "fmi2SetupExperiment")
-    SYM(enter, "fmi2EnterInitializationMode") SYM(exit_, "fmi2ExitInitializationMode")
-    SYM(set_real, "fmi2SetReal") SYM(get_real, "fmi2GetReal") SYM(do_step, "fmi2DoStep")
-    SYM(terminate, "fmi2Terminate") SYM(free_instance, "fmi2FreeInstance")
-    return lib;
-}
+#include "fmi2_host.h"
 
 int main(int argc, char **argv)
 {
@@ -92,20 +42,20 @@ int main(int argc, char **argv)
         char other[4096], other_uri[4200];
         snprintf(other, sizeof other, "%s/binaries/linux64/%s.so", argv[9], argv[10]);
         snprintf(other_uri, sizeof other_uri, "file://%s/resources", argv[9]);
-        load(other);
+        fmi2_load(other);
         if (!instantiate("other", 1, argv[11], other_uri, &cb, 0, 0)) {
             fprintf(stderr, "reload_host: the other FMU could not be instantiated\n");
             return 3;
         }
     }
-    void *lib = load(path);
+    void *lib = fmi2_load(path);
     fmi2Component a = instantiate("A", 1, argv[3], uri, &cb, 0, 0);
     dlclose(lib); /* the handle A was made with */
     /* Memory mapped in the meantime (ecos loads the system's other FMUs here) takes the
      * addresses it left, so that the binary does not simply come back where it was. */
     for (int k = 0; k < 64; k++)
         mmap(NULL, 16384, PROT_READ, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    lib = load(path);
+    lib = fmi2_load(path);
     fmi2Component b = instantiate("B", 1, argv[3], uri, &cb, 0, 0);
     fmi2Component c[2] = {a, b};
     int failed = 0;

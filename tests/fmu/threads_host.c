@@ -11,34 +11,12 @@
  */
 #define _POSIX_C_SOURCE 200809L
 
-#include <dlfcn.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef void (*Logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-typedef struct {
-    Logger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} Callbacks;
-
-static fmi2Component (*instantiate)(const char *, int, const char *, const char *,
-                                    const Callbacks *, int, int);
-static fmi2Status (*setup)(fmi2Component, int, double, double, int, double);
-static fmi2Status (*enter)(fmi2Component), (*exit_)(fmi2Component);
-static fmi2Status (*set_real)(fmi2Component, const fmi2ValueReference *, size_t, const double *);
-static fmi2Status (*get_real)(fmi2Component, const fmi2ValueReference *, size_t, double *);
-static fmi2Status (*do_step)(fmi2Component, double, double, int);
-static fmi2Status (*terminate)(fmi2Component);
-static void (*free_instance)(fmi2Component);
+#include "fmi2_host.h"
 
 static double h;
 static fmi2ValueReference vr_in[2], vr_f;
@@ -46,19 +24,6 @@ static long n_steps;
 static double *in;    /* n_steps x 6 */
 static double *out;   /* n_steps x 3 */
 static int failed;
-
-static void logger(void *e, const char *name, fmi2Status s, const char *c, const char *m, ...)
-{
-    (void)e; (void)c;
-    if (s == fmi2OK)
-        return;
-    va_list ap;
-    va_start(ap, m);
-    fprintf(stderr, "[%s] ", name);
-    vfprintf(stderr, m, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
 
 static void one_step(fmi2Component c, int which, long k)
 {
@@ -93,16 +58,7 @@ int main(int argc, char **argv)
     }
     char path[4096], uri[4200];
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "%s\n", dlerror());
-        return 2;
-    }
-#define SYM(v, name) *(void **)(&v) = dlsym(lib, name); if (!v) return 2;
-    SYM(instantiate, "fmi2Instantiate") SYM(setup, "fmi2SetupExperiment")
-    SYM(enter, "fmi2EnterInitializationMode") SYM(exit_, "fmi2ExitInitializationMode")
-    SYM(set_real, "fmi2SetReal") SYM(get_real, "fmi2GetReal") SYM(do_step, "fmi2DoStep")
-    SYM(terminate, "fmi2Terminate") SYM(free_instance, "fmi2FreeInstance")
+    void *lib = fmi2_load(path);
     h = atof(argv[4]);
     vr_in[0] = (unsigned)atol(argv[5]);
     vr_in[1] = (unsigned)atol(argv[6]);

@@ -149,6 +149,7 @@ def test_no_fmi_call_after_fmi2fatal_not_even_free_instance():
     pool = FMUPool.__new__(FMUPool)
     pool.instances = {i.name: i for i in (fatal, sibling, other, failed)}
     pool.shutdown_errors, pool._dirs, pool._path_before = [], {}, list(sys.path)
+    pool._kept = {}
     pool.close()
     for inst in (fatal, sibling):
         assert inst._fn.calls == [] and not inst.fmu.unloaded and inst.phase == "abandoned"

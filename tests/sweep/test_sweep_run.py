@@ -170,31 +170,35 @@ def test_reused_fmus_give_the_fresh_masters_metrics():
     assert a["P_avg"] != b["P_avg"]
 
 
-def test_kept_fmus_are_unpacked_within_the_archive_budget(tmp_path, monkeypatch):
-    # The worker's kept extractions share the archive budget of a run (issue 10 item 6):
-    # with all but 1000 bytes of it already taken, the next FMU is refused before anything
-    # is written, and the run is a failed row naming the limit.
+def test_kept_fmus_stay_within_the_archive_budget(tmp_path, monkeypatch):
+    # The FMU files a process keeps extracted share the archive budget of a run (issue 10
+    # item 6): with all but 1000 bytes of it already taken, the next FMU is not kept; the
+    # run unpacks it for itself (within its own budget) and removes it when it ends.
+    from shockfmu.cosim import fmi
     from shockfmu.ssp import _archive
     from shockfmu.ssp.ssd import read_ssd
     from shockfmu.sweep import run as run_mod
 
-    monkeypatch.setattr(run_mod, "_POOL", {})  # a reusing pool that has extracted nothing yet
-    monkeypatch.setitem(run_mod._WORKER_DIR, "dir", str(tmp_path))
-    monkeypatch.setitem(run_mod._KEPT, "bytes", _archive.MAX_UNPACKED_BYTES - 1000)
+    monkeypatch.setitem(fmi._KEPT, "dirs", {})
+    monkeypatch.setitem(fmi._KEPT, "root", None)  # (restored after the test)
+    monkeypatch.setitem(fmi._KEPT, "bytes", _archive.MAX_UNPACKED_BYTES - 1000)
+    monkeypatch.setitem(run_mod._WORKER_DIR, "tmp", str(tmp_path))  # this process's folder
     spec = load_sweep(SMOKE)
     spec.stop_time = 0.1
     plugin = SweepPlugin(read_ssd(spec.system), spec)
     plugin.setup(None)
+    assert fmi._KEPT["root"] == str(tmp_path)
     r = spec.runs()[0]
     row = plugin.run(r.index, r.run_id, r.values, r.start_values)
-    assert row["status"] == "failed"
-    assert "CouplingError: cannot unpack the FMU" in row["error"]
-    assert "(limit 1000 bytes in all): refused before unpacking" in row["error"]
-    assert not list(tmp_path.glob("shockfmu-sweep-*"))  # nothing left unpacked
-    # Within the budget, the same run unpacks and counts what it kept.
-    monkeypatch.setitem(run_mod._KEPT, "bytes", 0)
-    assert plugin.run(r.index, r.run_id, r.values, r.start_values)["status"] == "ok"
-    assert run_mod._KEPT["bytes"] > 0
+    assert row["status"] == "ok", row["error"]
+    assert fmi._KEPT["dirs"] == {} and not list(tmp_path.glob("shockfmu-cosim-*"))
+    # Within the budget, the same run's FMUs are kept, in the worker's folder, and counted.
+    monkeypatch.setitem(fmi._KEPT, "bytes", 0)
+    again = plugin.run(r.index, r.run_id, r.values, r.start_values)
+    assert again["status"] == "ok" and again[spec.metrics[0]] == row[spec.metrics[0]]
+    assert fmi._KEPT["bytes"] > 0 and len(fmi._KEPT["dirs"]) == len(plugin.worker_system.components)
+    assert sorted(Path(d).parent for d in fmi._KEPT["dirs"].values()) == [tmp_path] * len(
+        fmi._KEPT["dirs"])
 
 
 def test_a_run_beyond_its_time_limit_is_a_failed_row_and_a_rerun_without_it_completes(

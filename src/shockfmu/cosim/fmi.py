@@ -20,6 +20,15 @@ pythonfmu FMUs share the interpreter of the process: each FMU's slave module
 is imported afresh when its first instance is created, and the modules it
 imported are forgotten when the pool is closed (the same discipline as
 :mod:`shockfmu.fmu.hosts`).
+
+A pool made with ``keep=True`` (the master's default) keeps each FMU file it
+extracts, and the slave code imported from it, for the next runs of the
+process instead: every extraction's modules stay alive (pythonfmu keeps the
+classes it instantiated, and with them their modules), so extracting an FMU
+anew for every run grew a process by about 5 MB a run, and cost about 0.25 s
+a run of ``quarter_car_mmr`` (60 runs of 0.01 s: 19 to 22 s against 5.3 s). Kept files share one budget
+(:data:`~shockfmu.ssp._archive.MAX_UNPACKED_BYTES`) and are removed when the
+process exits (:func:`keep_fmus_in` chooses where they go).
 """
 
 from __future__ import annotations
@@ -31,11 +40,12 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 from shockfmu.errors import CouplingError
 
-__all__ = ["FMIStatusError", "FMUInstance", "FMUPool", "STATUS"]
+__all__ = ["FMIStatusError", "FMUInstance", "FMUPool", "STATUS", "keep_fmus_in"]
 
 #: FMI 2.0 status codes by value.
 STATUS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -401,10 +411,70 @@ class FMUInstance:
                 self.fmu.freeLibrary()
 
 
+# The FMU files kept extracted for the whole process (FMUPool(keep=True)).
+_KEPT = {"root": None, "dirs": {}, "bytes": 0, "own": None}
+_KEPT_LOCK = threading.Lock()
+
+
+def keep_fmus_in(directory):
+    """Extract the FMUs that pools keep (``FMUPool(keep=True)``) into ``directory`` from now on.
+
+    Default: a folder of the system's temporary directory, removed when the
+    process exits. A dask worker of a sweep passes its own local directory,
+    which the worker removes.
+
+    Parameters
+    ----------
+    directory : str or path-like
+        An existing folder.
+    """
+    with _KEPT_LOCK:
+        _KEPT["root"] = str(directory)
+
+
+def _kept_root():
+    """Where kept FMU files go (made, and registered for removal at exit, on first use)."""
+    if _KEPT["root"] is None:
+        import atexit
+
+        d = tempfile.mkdtemp(prefix="shockfmu-fmus-")
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
+        _KEPT["root"] = _KEPT["own"] = d
+    return _KEPT["root"]
+
+
+def _file_key(source):
+    """What identifies an FMU file's content for the kept extractions."""
+    st = os.stat(source)
+    return os.path.realpath(source), st.st_size, st.st_mtime_ns
+
+
+def _slave_module(d):
+    """The name of the slave module of the FMU extracted in ``d`` (``None``: not pythonfmu)."""
+    with contextlib.suppress(OSError):
+        return (Path(d) / "resources" / "slavemodule.txt").read_text().strip() or None
+    return None
+
+
+def _module_is_from(name, d):
+    """Whether ``sys.modules[name]`` was imported from the folder ``d``."""
+    f = getattr(sys.modules.get(name), "__file__", None)
+    return bool(f) and os.path.realpath(f).startswith(os.path.realpath(d) + os.sep)
+
+
 class FMUPool:
     """Extracted FMU files and their instances; closing frees everything.
 
     Use as a context manager or call :meth:`close` in a ``finally`` block.
+
+    Parameters
+    ----------
+    keep : bool
+        Keep each FMU file extracted, and its slave code imported, for later
+        pools of the process (see the module docstring), instead of
+        extracting it for this pool and removing it at :meth:`close`. An FMU
+        with an instance that ended in fmi2Fatal is not kept; neither is one
+        beyond the kept files' budget (it is extracted for this pool alone).
 
     Attributes
     ----------
@@ -412,9 +482,11 @@ class FMUPool:
         Component name -> :class:`FMUInstance`, in creation order.
     """
 
-    def __init__(self):
+    def __init__(self, keep=False):
+        self.keep = keep
         self.instances = {}
         self._dirs = {}
+        self._kept = {}  # source -> (key, folder) of the kept files this pool uses
         self._unpacked = 0  # bytes unpacked from FMU files so far
         self._path_before = list(sys.path)
         self.shutdown_errors = []
@@ -427,6 +499,10 @@ class FMUPool:
         return False
 
     def _unzip(self, source):
+        if self.keep:
+            d = self._unzip_kept(source)
+            if d is not None:
+                return d
         from shockfmu.errors import SSPError
         from shockfmu.ssp._archive import MAX_UNPACKED_BYTES, unpack_fmu
 
@@ -447,6 +523,37 @@ class FMUPool:
                 module = (Path(d) / "resources" / "slavemodule.txt").read_text().strip()
                 if module:
                     sys.modules.pop(module, None)
+        return d
+
+    def _unzip_kept(self, source):
+        """The kept extraction of ``source`` (made now if new); ``None`` beyond the budget."""
+        from shockfmu.errors import SSPError
+        from shockfmu.ssp._archive import MAX_UNPACKED_BYTES, _checked, _open, unpack_fmu
+
+        key = _file_key(source)
+        with _KEPT_LOCK:
+            d = _KEPT["dirs"].get(key)
+            if d is None:
+                try:
+                    with _open(source) as zf:
+                        total = _checked(zf, str(source))[1]
+                except SSPError as exc:
+                    raise CouplingError(f"cannot unpack the FMU: {exc}") from None
+                if _KEPT["bytes"] + total > MAX_UNPACKED_BYTES:
+                    return None
+                d = tempfile.mkdtemp(prefix="shockfmu-cosim-", dir=_kept_root())
+                try:
+                    _KEPT["bytes"] += unpack_fmu(source, d)
+                except SSPError as exc:
+                    shutil.rmtree(d, ignore_errors=True)
+                    raise CouplingError(f"cannot unpack the FMU: {exc}") from None
+                _KEPT["dirs"][key] = d
+        self._kept[os.path.realpath(source)] = (key, d)
+        # Another FMU's slave module of the same name (an earlier build, another version
+        # of this FMU) would shadow this one's: imported from elsewhere, it goes.
+        module = _slave_module(d)
+        if module and module in sys.modules and not _module_is_from(module, d):
+            sys.modules.pop(module, None)
         return d
 
     def instantiate(self, interface):
@@ -495,6 +602,13 @@ class FMUPool:
         for d in self._dirs.values():
             shutil.rmtree(d, ignore_errors=True)
         self._dirs.clear()
+        # fmi2Fatal leaves that FMU's code in an unknown state: the next pool extracts it anew.
+        for source in fatal:
+            key, d = self._kept.get(os.path.realpath(source), (None, None))
+            with _KEPT_LOCK:
+                if key is not None and _KEPT["dirs"].get(key) == d:
+                    del _KEPT["dirs"][key]
+        self._kept.clear()
 
     @property
     def all_freed(self):

@@ -120,7 +120,9 @@ class Master:
         interface of :class:`~shockfmu.cosim.fmi.FMUPool`: ``instances``,
         ``instantiate(interface)``, ``close()``, ``shutdown_errors``); it is
         closed when :meth:`run` returns.  Default: a new
-        :class:`~shockfmu.cosim.fmi.FMUPool` for every run.
+        ``FMUPool(keep=True)`` for every run, which extracts each FMU file
+        once in the process and keeps its slave code imported for the next
+        runs (the files are removed when the process exits).
 
     Attributes
     ----------
@@ -261,7 +263,7 @@ class Master:
         self._t_end = t_end
         graph = self.graph = self._graph()
         self._check_capabilities(graph, t0, t_end)
-        pool = self.pool if self.pool is not None else FMUPool()
+        pool = self.pool if self.pool is not None else FMUPool(keep=True)
         self.instances = pool.instances
         rec = recorder if recorder is not None else Recorder(keep=True, envelope=0)
         self._rec = rec

@@ -285,6 +285,7 @@ def _run(args, workdir, interrupts):
         cpu[name] = cpu.get(name, 0.0) + now[1] - clock[1]
         clock[:] = now
 
+    from shockfmu.cosim.fmi import FMUPool
     from shockfmu.cosim.master import Master
     from shockfmu.cosim.results import Recorder, plot_result
     from shockfmu.scenarios.vehicles import static_tire_load
@@ -294,10 +295,12 @@ def _run(args, workdir, interrupts):
     lock = OutputLock(out) if out is not None else None
     try:
         system = _load(args, workdir)
+        # One run: nothing to keep for a next one, and the command ends without the
+        # interpreter's exit handlers (cli.py), so the pool removes its files itself.
         master = Master(system, algorithm=args.algorithm, step=args.step,
                         extrapolation=args.extrapolation, tol=args.tol,
                         error_estimate=args.error_estimate, coupling=args.coupling,
-                        feedthrough=not args.no_feedthrough)
+                        feedthrough=not args.no_feedthrough, pool=FMUPool())
         _check_run(args, system, master)
         phase("load")
         if interrupts.signum is not None:

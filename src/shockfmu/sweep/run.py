@@ -42,7 +42,6 @@ _NAN = float("nan")
 # ======================================================== the cosim adapter
 # Everything the sweep asks of shockfmu.cosim is in run_scenario(): building
 # the master, running it, and reducing its result to the sweep's metrics.
-_POOL = {}  # "class": the FMU pool that keeps extracted FMUs, made on first use
 
 
 def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=True,
@@ -83,28 +82,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
     from shockfmu.scenarios.vehicles import static_tire_load
 
     options = dict(options or {})
-    pool = None
-    if reuse_fmus:
-        if "class" not in _POOL:
-            class ReusingPool(FMUPool):
-                """An FMU pool whose extracted files outlive it (one per process)."""
-
-                extracted = {}
-
-                def _unzip(self, source):
-                    st = os.stat(source)
-                    key = (os.path.realpath(source), st.st_size, st.st_mtime_ns)
-                    d = self.extracted.get(key)
-                    if d is None:
-                        d = _unpack_kept(source)
-                        with_module = Path(d) / "resources" / "slavemodule.txt"
-                        if with_module.is_file():  # as FMUPool: no stale module shadows it
-                            sys.modules.pop(with_module.read_text().strip(), None)
-                        self.extracted[key] = d
-                    return d  # not in self._dirs: close() frees instances, keeps files
-
-            _POOL["class"] = ReusingPool
-        pool = _POOL["class"]()
+    pool = FMUPool(keep=reuse_fmus)
     master = Master(system, step=step, pool=pool, **options)
     timer = None
     if time_limit is not None:
@@ -139,31 +117,7 @@ def run_scenario(system, stop_time, step, settle=0.0, options=None, reuse_fmus=T
 # ================================================== end of the cosim adapter
 
 
-_WORKER_DIR = {}  # "dir": where this process keeps FMU files (a dask worker's directory)
-_KEPT = {"bytes": 0}  # declared size of every FMU this process keeps unpacked [bytes]
-
-
-def _unpack_kept(source):
-    """Unpack the FMU ``source`` for the rest of the process: checked, within the budget.
-
-    The members are checked as the master checks them, and all the FMUs a
-    process keeps unpacked share one budget (``MAX_UNPACKED_BYTES``), the
-    budget of one run: a sweep's runs all use the same few FMUs.
-    """
-    import shutil
-    import tempfile
-
-    from shockfmu.errors import CouplingError, SSPError
-    from shockfmu.ssp._archive import MAX_UNPACKED_BYTES, unpack_fmu
-
-    root = Path(_WORKER_DIR.get("dir") or _local_dir())
-    d = tempfile.mkdtemp(prefix="shockfmu-sweep-", dir=root)
-    try:
-        _KEPT["bytes"] += unpack_fmu(source, d, MAX_UNPACKED_BYTES - _KEPT["bytes"])
-    except SSPError as exc:
-        shutil.rmtree(d, ignore_errors=True)
-        raise CouplingError(f"cannot unpack the FMU: {exc}") from None
-    return d
+_WORKER_DIR = {}  # "tmp": this process's folder of FMU files when it is no dask worker
 _RUN_LOCK = threading.Lock()  # one co-simulation per process: FMUs share the interpreter
 
 
@@ -216,8 +170,10 @@ class SweepPlugin(WorkerPlugin):
             The worker (its ``local_directory`` holds the files); ``None`` in
             a plain process (a temporary folder, removed at exit).
         """
+        from shockfmu.cosim.fmi import keep_fmus_in
+
         root = Path(getattr(worker, "local_directory", None) or _local_dir())
-        _WORKER_DIR.setdefault("dir", str(root))
+        keep_fmus_in(root)  # the runs' extractions too: the worker's folder goes with it
         system = copy.deepcopy(self.system)
         for c in system.components:
             name, data = self.blobs[c.name]

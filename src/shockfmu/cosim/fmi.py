@@ -26,9 +26,10 @@ extracts, and the slave code imported from it, for the next runs of the
 process instead: every extraction's modules stay alive (pythonfmu keeps the
 classes it instantiated, and with them their modules), so extracting an FMU
 anew for every run grew a process by about 5 MB a run, and cost about 0.25 s
-a run of ``quarter_car_mmr`` (60 runs of 0.01 s: 19 to 22 s against 5.3 s). Kept files share one budget
-(:data:`~shockfmu.ssp._archive.MAX_UNPACKED_BYTES`) and are removed when the
-process exits (:func:`keep_fmus_in` chooses where they go).
+a run of ``quarter_car_mmr`` (60 runs of 0.01 s: 19 to 22 s against 5.3 s).
+Kept files share one budget (:data:`~shockfmu.ssp._archive.MAX_UNPACKED_BYTES`)
+and are removed when the process exits (:func:`keep_fmus_in` chooses where
+they go).
 """
 
 from __future__ import annotations
@@ -412,7 +413,7 @@ class FMUInstance:
 
 
 # The FMU files kept extracted for the whole process (FMUPool(keep=True)).
-_KEPT = {"root": None, "dirs": {}, "bytes": 0, "own": None}
+_KEPT = {"root": None, "dirs": {}, "bytes": 0}
 _KEPT_LOCK = threading.Lock()
 
 
@@ -439,7 +440,7 @@ def _kept_root():
 
         d = tempfile.mkdtemp(prefix="shockfmu-fmus-")
         atexit.register(shutil.rmtree, d, ignore_errors=True)
-        _KEPT["root"] = _KEPT["own"] = d
+        _KEPT["root"] = d
     return _KEPT["root"]
 
 

@@ -463,6 +463,17 @@ def _module_is_from(name, d):
     return bool(f) and os.path.realpath(f).startswith(os.path.realpath(d) + os.sep)
 
 
+def _drop_shadowing_module(d):
+    """Forget a module of the name of ``d``'s slave module that was imported from elsewhere.
+
+    It would shadow this FMU's own slave code: imported by a build, by an FMU freed
+    before, or by another version of this FMU kept in another folder.
+    """
+    module = _slave_module(d)
+    if module and module in sys.modules and not _module_is_from(module, d):
+        sys.modules.pop(module, None)
+
+
 class FMUPool:
     """Extracted FMU files and their instances; closing frees everything.
 
@@ -518,12 +529,7 @@ class FMUPool:
                 self._unpacked += unpack_fmu(source, d, MAX_UNPACKED_BYTES - self._unpacked)
             except SSPError as exc:
                 raise CouplingError(f"cannot unpack the FMU: {exc}") from None
-            # A module of the same name imported earlier (by a build, or an FMU
-            # freed before) would shadow this FMU's own slave code.
-            with contextlib.suppress(OSError):
-                module = (Path(d) / "resources" / "slavemodule.txt").read_text().strip()
-                if module:
-                    sys.modules.pop(module, None)
+            _drop_shadowing_module(d)
         return d
 
     def _unzip_kept(self, source):
@@ -550,11 +556,7 @@ class FMUPool:
                     raise CouplingError(f"cannot unpack the FMU: {exc}") from None
                 _KEPT["dirs"][key] = d
         self._kept[os.path.realpath(source)] = (key, d)
-        # Another FMU's slave module of the same name (an earlier build, another version
-        # of this FMU) would shadow this one's: imported from elsewhere, it goes.
-        module = _slave_module(d)
-        if module and module in sys.modules and not _module_is_from(module, d):
-            sys.modules.pop(module, None)
+        _drop_shadowing_module(d)
         return d
 
     def instantiate(self, interface):

@@ -38,6 +38,14 @@ PENALTY = 0.02
 #: the nonlinear search uses at most this many training samples per record
 #: (a prefix of the training part; the final coefficients use all of it)
 SEARCH_SAMPLES = 2500
+#: the simplex search of several parameters starts again from its best point, with half
+#: the steps, up to this many times while it ends on its evaluation budget having gained
+#: at least ``RESTART_GAIN`` of the loss. Stopped on its budget in a narrow valley, where
+#: it stopped depended on the last bit of every loss: the README's backlash fit ended at
+#: training loss 4.6e-3 with one CPU's vector maths and 2.5e-3 with another's; the
+#: valley's floor, which both now reach, is at 2.05e-3 (``test_identify_search.py``)
+RESTARTS = 4
+RESTART_GAIN = 1e-3
 
 
 def measured(rec, ch):
@@ -400,7 +408,9 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None, ga
     Notes
     -----
     Search: grid, then bounded Brent refinement, per parameter (or per
-    joint group), then up to two coordinate sweeps with halving brackets.
+    joint group), then (several parameters) a bounded Nelder-Mead simplex,
+    started again while it runs out of evaluations and still gains
+    (``RESTARTS``), then up to two coordinate sweeps with halving brackets.
     With :meth:`Model.search_smoothing` the search runs on the low-passed
     loss and a last sweep polishes on the raw loss.
     """
@@ -497,6 +507,7 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None, ga
         if res.fun < loss(th):
             for p, uj in zip(specs, res.x):
                 th[p.name] = _from_u(p, float(uj))
+        return res.success
 
     def hopeless():
         if reference is None or not specs:
@@ -516,7 +527,13 @@ def fit(model, records, masks, warm=None, n_grid=9, fixed=(), reference=None, ga
         sol = solve(model, records, th, masks)
         return Fit(model, dict(th), sol.beta, sol.loss)
     if len(specs) > 1:
-        simplex(60 if any(p.group for p in specs) else 20 * len(specs))
+        maxfev = 60 if any(p.group for p in specs) else 20 * len(specs)
+        for _restart in range(1 + RESTARTS):
+            before = loss(th)
+            if simplex(maxfev) or before - loss(th) < RESTART_GAIN * before:
+                break
+            for p in specs:  # not converged and still gaining: again, from here, closer
+                steps[p.name] *= 0.5
         for _sweep in range(2):
             before = loss(th)
             sweep()

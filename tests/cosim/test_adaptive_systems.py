@@ -50,3 +50,32 @@ def test_steps_are_small_where_the_clutch_acts_and_long_elsewhere():
     # Measured over 0.5 s: median 2.3 us where the force changes fastest, 0.26 ms elsewhere.
     assert np.median(h[hot]) < 0.05 * np.median(h[~hot])
     assert np.median(h[~hot]) > 1e-4
+
+
+ENERGY_FAILS = {  # measured over 0.06 s, tol 1e-3 (3ccef06)
+    "quarter_car_rack_pinion": "rejected at t = 5.41 ms with h = 1e-8 s: estimate 1.57 > 1",
+    "quarter_car_mmr": "rejected at t = 43.5 ms with h = 2.5e-9 s: estimate 1.28 > 1",
+    "quarter_car_ball_screw_mmr": "rejected at t = 49.1 ms with h = 2.5e-9 s: estimate 7.03 > 1",
+    "quarter_car_semiactive": "rejected at t = 39.2 ms with h = 2.5e-9 s: estimate 1.83 > 1",
+}
+
+
+@pytest.mark.parametrize("name", ["quarter_car_viscous"] + sorted(ENERGY_FAILS), ids=str)
+def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys, request):
+    """``--error-estimate energy`` on the quarter cars, through the CLI.
+
+    It fails on every one with an absorber of inertia or a clutch: each bond's energy
+    residual over a step, ``|int F v_used - int F_used v|``, stops falling with the step
+    below about a microsecond. At 0.1-0.2 us steps the absorber's side of the
+    rack-pinion's bond takes -3.7e-7 J over a step where the car's side gives 1.4e-6 J
+    (t = 1.1 ms, tol 1e-3, step 1 ms first). The full car (not run here: 32 s) finishes
+    0.06 s with 76625 accepted and 15659 rejected steps, a mean step of 0.8 us. The
+    viscous car runs (3346 steps over 0.06 s). Strict expected failures with the
+    message measured, so that the test fails as soon as one of them runs.
+    """
+    if name in ENERGY_FAILS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=ENERGY_FAILS[name]))
+    rc = cli.main([str(ROOT / "ssp" / f"{name}.ssd"), "--algorithm", "adaptive",
+                   "--error-estimate", "energy", "--stop-time", "0.06", "--no-progress",
+                   "--out", str(tmp_path)])
+    assert rc == 0, capsys.readouterr().err

@@ -55,12 +55,12 @@ fraction of its size: there is no error estimate to scale by."""
 ERROR_FLOOR = 1e-10
 """Smallest error the controller divides by (an exact step would ask for infinite growth)."""
 JUMPS_NOTED = 5
+"""Steps accepted across a jump that are described in the result's messages (the rest are
+counted in ``stats["adaptive_jumps"]``)."""
 ENERGY_HINT = ("; a bond's energy residual stops falling with the step below about a "
                "microsecond on an absorber with inertia or a clutch (a known fault of the "
                "energy estimate); the error estimate 'doubling', the default, runs there")
 """Added to the failure at the smallest step when the energy residual is measured."""
-"""Steps accepted across a jump that are described in the result's messages (the rest are
-counted in ``stats["adaptive_jumps"]``)."""
 
 
 def is_jump(err, H, last):

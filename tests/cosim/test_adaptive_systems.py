@@ -12,6 +12,7 @@ feed-through only, each against the largest magnitude reached so far by the
 compared outputs of its unit of measure.
 """
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,41 +42,75 @@ def test_adaptive_runs_every_shipped_system(ssd, tmp_path, capsys):
     assert "adaptive" in out.out and (tmp_path / "results.csv").is_file()
 
 
+def _clutch_events(ref, signal, fast):
+    """Spans of ``ref`` where ``signal`` changes faster than ``fast`` times its largest
+    magnitude per second, merged when under 0.5 ms apart."""
+    rate = np.abs(np.diff(ref[signal])) / np.diff(ref.time)
+    spans = []
+    for t in ref.time[:-1][rate > fast * np.max(np.abs(ref[signal]))]:
+        if spans and t - spans[-1][1] < 5e-4:
+            spans[-1][1] = t
+        else:
+            spans.append([t, t])
+    return spans
+
+
 def test_steps_are_small_where_the_clutch_acts_and_long_elsewhere():
-    r = Master(read_ssd(ROOT / "ssp" / "quarter_car_mmr.ssd"), "adaptive", step=1e-3).run(
-        0.3, progress=False)
-    h = np.diff(r.time)
-    rate = np.abs(np.diff(r["absorber.F"])) / h  # clutch engagement: F rises at K_c dx/dt
-    hot = rate > np.quantile(rate, 0.95)
-    # Measured over 0.5 s: median 2.3 us where the force changes fastest, 0.26 ms elsewhere.
-    assert np.median(h[hot]) < 0.05 * np.median(h[~hot])
-    assert np.median(h[~hot]) > 1e-4
+    """The mmr quarter car's steps near its clutch's switches against elsewhere.
+
+    The switches are found in a fixed 12.5 us run: where the absorber's force changes
+    by its largest magnitude in under 5 ms (beyond the 99th percentile of that run's
+    rates, 178 per second; the median is 39), 19 spans over 0.3 s, at t = 0 and then
+    every 3 to 50 ms. Steps whose middle lies within 0.2 ms of a span are near it.
+    The first 10 ms are left out: there the absorbers' energies, which start at zero,
+    hold every step to microseconds (``test_adaptive_target.py``). Measured after
+    them: median step 51 us near a switch, 341 us elsewhere (the cores before the
+    inertia report divided by the step it spans, 57 and 332 us). The test before
+    compared the 5 % of steps with the fastest force change, which were the first
+    50 us of the run, not the clutch.
+    """
+    system = read_ssd(ROOT / "ssp" / "quarter_car_mmr.ssd")
+    ref = Master(system, "gauss-seidel", step=1.25e-5).run(0.3, progress=False)
+    r = Master(system, "adaptive", step=1e-3).run(0.3, progress=False)
+    spans = _clutch_events(ref, "absorber.F", 200.0)
+    assert len(spans) > 10
+    h, mid = np.diff(r.time), 0.5 * (r.time[1:] + r.time[:-1])
+    near = np.zeros(len(h), bool)
+    for a, b in spans:
+        near |= (mid > a - 2e-4) & (mid < b + 2e-4)
+    run = mid > 1e-2
+    assert np.median(h[near & run]) < 0.3 * np.median(h[~near & run])
+    assert np.median(h[~near & run]) > 1e-4
 
 
-ENERGY_FAILS = {  # measured over 0.06 s, tol 1e-3 (3ccef06)
-    "quarter_car_rack_pinion": "rejected at t = 5.41 ms with h = 1e-8 s: estimate 1.57 > 1",
-    "quarter_car_mmr": "rejected at t = 43.5 ms with h = 2.5e-9 s: estimate 1.28 > 1",
-    "quarter_car_ball_screw_mmr": "rejected at t = 49.1 ms with h = 2.5e-9 s: estimate 7.03 > 1",
-    "quarter_car_semiactive": "rejected at t = 39.2 ms with h = 2.5e-9 s: estimate 1.83 > 1",
-}
+QUARTER_CARS = ["quarter_car_ball_screw_mmr", "quarter_car_mmr", "quarter_car_rack_pinion",
+                "quarter_car_semiactive", "quarter_car_viscous"]
 
 
-@pytest.mark.parametrize("name", ["quarter_car_viscous"] + sorted(ENERGY_FAILS), ids=str)
-def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys, request):
+@pytest.mark.parametrize("name", QUARTER_CARS, ids=str)
+def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys):
     """``--error-estimate energy`` on the quarter cars, through the CLI.
 
-    It fails on every one with an absorber of inertia or a clutch: each bond's energy
-    residual over a step, ``|int F v_used - int F_used v|``, stops falling with the step
-    below about a microsecond. At 0.1-0.2 us steps the absorber's side of the
-    rack-pinion's bond takes -3.7e-7 J over a step where the car's side gives 1.4e-6 J
-    (t = 1.1 ms, tol 1e-3, step 1 ms first). The full car (not run here: 32 s) finishes
-    0.06 s with 76625 accepted and 15659 rejected steps, a mean step of 0.8 us. The
-    viscous car runs (3346 steps over 0.06 s). Strict expected failures with the
-    message measured, so that the test fails as soon as one of them runs.
+    Before, it stopped on every car with an absorber of inertia or a clutch (the
+    rack-pinion at t = 5.41 ms, "error estimate 1.57 > 1" at h = 1e-8 s; the mmr, ball
+    screw and semi-active cars at 39-49 ms at h = 2.5e-9 s), and the issue's mmr run
+    over 2 s took 621,807 steps. Two causes in the absorber cores: the inertia force
+    divided a velocity jump by the step before (the jump the car hands over spans the
+    current one), and a rejected step's retry repaid the held momentum as a force jump
+    of about ``m a`` however short the retry; neither falls with the step, so neither
+    does the bond's energy residual. A third was the rack-pinion's backlash contact
+    engaging with damping, a real force jump, which the jump test missed because the
+    residual's absolute floor made it fall with the step.
+
+    Measured over 0.06 s (tol 1e-3): 2744 accepted steps for the rack-pinion, 4772
+    for the mmr, 5127 for the ball screw, 4662 for the semi-active car, 3346 for the
+    viscous one. The bound, 10000 steps (a mean step of 6 us), is about twice the most
+    of these and an eighth of the crawl before (76625 steps, 0.8 us mean, full car).
     """
-    if name in ENERGY_FAILS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=ENERGY_FAILS[name]))
     rc = cli.main([str(ROOT / "ssp" / f"{name}.ssd"), "--algorithm", "adaptive",
                    "--error-estimate", "energy", "--stop-time", "0.06", "--no-progress",
                    "--out", str(tmp_path)])
-    assert rc == 0, capsys.readouterr().err
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    accepted = int(re.search(r"adaptive, (\d+) accepted", out.out).group(1))
+    assert accepted < 0.06 / 6e-6, out.out

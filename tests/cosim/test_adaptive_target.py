@@ -19,6 +19,16 @@ steps (one of H and two of H/2), reported in the failure messages too.
 Measured (default options, tol 1e-3): no shipped vehicle system holds it; each is a strict
 expected failure with its numbers, so the test fails as soon as one of them holds.
 
+The numbers in ``CASES`` are measured with the rigid inertias' force after a step taken
+from the step's own velocity jump over that step, with no catch-up of what a changed hold
+left undelivered (``physics/absorber.py``; ``test_variable_step_momentum.py``). The
+catch-up made the force jump at every retry of a rejected step. Against the catch-up's
+numbers (the paragraph below) the ball screw's E_harvested fell (2.4e-2 -> 2.05e-2) and
+its travel rose (1.1e-2 -> 2.1e-2); the rack-pinion's E_mech fell (9.6e-3 -> 8.1e-3); the
+semi-active car's travel rose (2.5e-2 -> 3.1e-2) and its E_harvested now misses too
+(3.2e-4 -> 1.24e-3 against 1.12e-3); the steps fell by 1-10 % (ball screw 695 -> 652).
+The viscous car, with no rigid inertia, did not change.
+
 The numbers in ``CASES`` are measured with the car's road held at its value at the start
 of the step in every scheme (``test_source_order.py``: the car declares ``dz_r`` the
 derivative of ``z_r``). Before, the adaptive scheme, which steps sources first, handed
@@ -288,23 +298,23 @@ def _xfail(why):
 
 CASES = [  # measured errors: adaptive (tol 1e-3) against fixed 0.1 ms
     pytest.param("quarter_car_ball_screw_mmr", 0.25, {}, id="ball_screw_mmr", marks=_xfail(
-        "E_harvested 2.4e-2 against 8.7e-3 (E_mech 9.5e-4 against 7.7e-3, travel 1.1e-2 "
-        "against 1.6e-2), 695 accepted steps against 2500")),
+        "E_harvested 2.05e-2 against 8.7e-3, travel 2.1e-2 against 1.6e-2 (E_mech 2.5e-3 "
+        "against 7.7e-3), 652 accepted steps against 2500")),
     pytest.param("quarter_car_mmr", 0.25, {}, id="mmr", marks=_xfail(
-        "E_harvested 1.7e-2 against 5.1e-3 (E_mech 1.7e-3 against 3.9e-3, travel 1.1e-2 "
-        "against 1.6e-2), 636 accepted steps against 2500")),
+        "E_harvested 1.95e-2 against 5.1e-3 (E_mech 1.5e-3 against 3.9e-3, travel 1.1e-2 "
+        "against 1.6e-2), 630 accepted steps against 2500")),
     pytest.param("quarter_car_rack_pinion", 0.25, {}, id="rack_pinion", marks=_xfail(
-        "E_mech 9.6e-3 against 1.3e-3, E_harvested 3.2e-3 against 7.0e-4, travel 1.1e-2 "
-        "against 2.6e-3, 596 accepted steps against 2500")),
+        "E_mech 8.1e-3 against 1.3e-3, E_harvested 2.1e-3 against 7.0e-4, travel 1.2e-2 "
+        "against 2.6e-3, 541 accepted steps against 2500")),
     pytest.param("quarter_car_semiactive", 0.25, {}, id="semiactive", marks=_xfail(
-        "travel 2.5e-2 against 1.3e-2 (E_mech 1.9e-3 against 4.4e-3, E_harvested 3.2e-4 "
-        "against 1.1e-3), 650 accepted steps against 2500")),
+        "travel 3.1e-2 against 1.3e-2, E_harvested 1.24e-3 against 1.12e-3 (E_mech 1.2e-4 "
+        "against 4.4e-3), 636 accepted steps against 2500")),
     pytest.param("quarter_car_viscous", 0.25, {}, id="viscous", marks=_xfail(
         "E_mech 1.5e-3 against 8.0e-4, travel 7.7e-3 against 1.2e-3, 461 accepted steps "
         "against 2500")),
     pytest.param("full_car_mmr", 0.1, {}, id="full_car_mmr", marks=_xfail(
-        "E_harvested 1.1e-2 against 5.6e-3 (E_mech 3.1e-3 against 5.9e-3, travel 5.6e-3 "
-        "against 8.0e-3), 491 accepted steps against 1000")),
+        "E_harvested 1.1e-2 against 5.6e-3 (E_mech 4.1e-3 against 5.9e-3, travel 5.4e-3 "
+        "against 8.0e-3), 483 accepted steps against 1000")),
     # Measured: E_mech 2.5e-4 against 8.0e-4, travel 5.0e-4 against 1.2e-3, 298 accepted
     # steps against 2500 (with the road a step ahead it missed).
     pytest.param("quarter_car_viscous", 0.25, {"extrapolation": 2, "tol": 1e-4},

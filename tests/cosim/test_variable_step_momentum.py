@@ -3,12 +3,17 @@
 The adaptive master's steps change from one to the next. A rigidly driven
 mass in an absorber (the 3 kg rack of ``quarter_car_rack_pinion``) hands its
 velocity jumps' impulse ``m dv`` to the vehicle through a force reported for a
-hold as long as the last step; a hold of another length delivered more or less
-than ``m dv``. On 12.5 ms of the quarter car, Gauss-Seidel steps of 5, 5, 15,
-15, 5, 5, ... us (mean 10 us) then gave an E_mech error 78 times, and a travel
-error 111 times, those of uniform 10 us steps. The cores now book what a hold
-left undelivered and add it to the next reports (``physics/absorber.py``,
-``_advance``); measured after: 0.44 and 0.76 times.
+hold as long as the next step. The cores divided the jump by the step before
+it, so a hold of another length delivered more or less than ``m dv``: on
+12.5 ms of the quarter car, Gauss-Seidel steps of 5, 5, 15, 15, 5, 5, ... us
+(mean 10 us) gave an E_mech error 78 times, and a travel error 111 times, those
+of uniform 10 us steps. Each report now divides a jump by the interval it
+spans (``physics/absorber.py``, ``_advance``); measured after: 1.61 and 1.72
+times (E_mech 4.15e-4 against 2.58e-4, travel 2.75e-4 against 1.60e-4). A
+first fix booked what a hold left undelivered and added it to the next
+reports (0.44 and 0.76 times), but that catch-up force jumped by about m a at
+every step the adaptive master retried, which its error estimates took for
+step error on every car with a rack or a clutch.
 
 The steps are the adaptive stepper's (step doubling, every step accepted) with
 its controller replaced by a fixed pattern, so both runs take the same kind of

@@ -4,15 +4,16 @@ Found by driving the cores over jittered samples: clean rack-pinion data (thesis
 Table 2.1, reflected mass about 250 kg; no hidden effect) sampled at 1 kHz with
 +-30 % jitter in the time stamps was named ``compliance``, with a calibrated baseline
 force NRMSE of 0.381 where the noise floor is 0.0056; the same motion sampled
-uniformly gives ``none`` and 0.0096. The cause: a core reports the inertia force of
-a velocity jump for a hold as long as the *previous* step, and books what a hold of
-another length leaves undelivered (``physics/absorber.py``), as a co-simulation host
-needs; over jittered samples every step differs from the one before, so every
-sample's inertia force was off by the ratio of two intervals (the rigid core's force
+uniformly gives ``none`` and 0.0096. The cause: a core then reported the inertia
+force of a velocity jump for a hold as long as the *previous* step, and booked what a
+hold of another length left undelivered (``physics/absorber.py`` now divides each jump
+by the interval it spans, with nothing booked); over jittered samples every step
+differs from the one before, so every sample's inertia force was off by the ratio of
+two intervals (the rigid core's force
 from the true motion, 500 Hz, +-30 % jitter: 45.6 % of its RMS off, 2.2 % with the
 inertia reported for samples). Identify now drives the cores with ``sampled = 1``
 (``AbsorberBase.sampled``): the jump over the interval before the sample, divided by
-that interval, no catch-up (and the velocity ramping between samples).
+that interval (and the velocity ramping between samples).
 
 The displacement's derivatives had a second, smaller fault on uneven samples: the
 uniform grid they are computed on could overshoot the last sample, where the linear

@@ -1,17 +1,32 @@
-"""A host that holds the absorber's force receives each velocity jump's impulse ``m dv``.
+"""A rigidly driven mass's force, as the host reads it, is Newton's ``m a``.
 
-Source: momentum. A mass ``m`` driven rigidly at the input velocity takes the
-impulse ``m dv`` when the held input jumps by ``dv``; the host that holds each
-reported force over its step must receive the same. The force reports the
-jump for a hold as long as the last step (``m dv / h_prev``); when the step
-then changes, the cores book what the hold left undelivered (or delivered
-twice) and add it to the next reports. Before, a jump followed by a step three
-times longer delivered ``3 m dv``.
+Source: momentum. A mass ``m`` driven rigidly at the input velocity pushes back
+with ``m dv/dt``; a velocity rising at a constant rate ``A`` gives ``m A`` at
+every instant, whatever steps the host takes. Two hosts read the absorber:
 
-Both hosts of the master: one that reads the force after each step and holds
-it over the next (Jacobi, libcosim, ``physics.trajectory``), and one that sets
-the new velocity, reads the force again (feed-through) and holds that over the
-step (Gauss-Seidel).
+* ``end``: it steps the driving unit first and sets the absorber's input to that
+  unit's velocity at the end of the step, then steps the absorber and reads the
+  force after the step, to hold over the next one (Gauss-Seidel, the order of
+  shockfmu's master, whose adaptive steps change from one to the next);
+* ``reread``: it sets the velocity at the start of the step and reads the force
+  again (feed-through) before stepping, to hold over that step.
+
+Each report divides the velocity's jump by the interval the jump spans for its
+host, so both read ``m A`` to rounding on steps alternating 1:3. Before, the
+report after a step divided the jump by the previous step: the ``end`` host read
+``m A / 3`` and ``3 m A`` in turn, and a catch-up term that paid back what a hold
+of another length left undelivered made the force jump by about ``m A`` at every
+retry of a rejected step however short, which stopped the adaptive master's
+energy estimate at its smallest step on every absorber with inertia
+(``tests/cosim/test_adaptive_systems.py``).
+
+Momentum over a velocity change: with equal steps the host receives every jump's
+impulse ``m dv`` exactly; on changing steps it receives ``m dv h_{k+1} / h_k``
+for each, an error of the coupling's order that falls with the step. Before, on
+steps alternating 1:3 the catch-up term grew from step to step instead of being
+paid off: over the smooth ramp below the ``end`` host received -2.4 N s for the
+2 kg rack's 0.2 N s at 0.1 ms, and -3.6e3 N s at 0.05 ms (the ``reread`` host
+received 0.2 N s exactly; now 0.2 N s to 2e-3 of it).
 """
 
 import math
@@ -21,7 +36,8 @@ import pytest
 from shockfmu.physics import registry
 
 H = 1e-4
-DV = 0.1
+A = 250.0  # m/s^2, about the wheel's acceleration on the shipped road's edge
+STEPS = [H, 3 * H] * 20  # alternating 1:3
 
 
 def _cores():
@@ -32,44 +48,58 @@ def _cores():
     yield 3.0 + rp.m1, rp
 
 
-def _hosted_impulse(core, steps, velocity, reread):
-    """Impulse [N s] the host applied, holding each force it read over the next step."""
+def _forces(core, steps, velocity, host):
+    """``(t, F, h_held)`` of every force the host reads, and the step it holds it over."""
     inp, out = core.inputs, core.outputs
     iv, iF = int(core.IN.v), int(core.OUT.F)
     inp[int(core.IN.R_load)] = math.inf
-    t = 0.0
-    inp[iv] = velocity(t)
-    core.evaluate()
-    F = out[iF]
-    impulse = 0.0
-    for h in steps:
-        inp[iv] = velocity(t)  # held over [t, t + h]: the velocity at its start
-        if reread:
+    t, read = 0.0, []
+    for k, h in enumerate(steps):
+        if host == "end":
+            inp[iv] = velocity(t + h)
+            assert core.step(t, h) is None
+            if k + 1 < len(steps):
+                read.append((t + h, out[iF], steps[k + 1]))
+        else:
+            inp[iv] = velocity(t)
             core.evaluate()
-            F = out[iF]
-        impulse += F * h
-        assert core.step(t, h) is None
+            if k > 0:  # before the first step no step length is known: no inertia term
+                read.append((t, out[iF], h))
+            assert core.step(t, h) is None
         t += h
-        F = out[iF]
-    return impulse
+    return read
 
 
-@pytest.mark.parametrize("reread", [False, True], ids=["hold-after-step", "reread"])
-@pytest.mark.parametrize("ratio", [3.0, 0.2])
-def test_a_jump_before_a_changed_step_delivers_m_dv(ratio, reread):
-    steps = [H] * 5 + [ratio * H] * 30
-
-    def velocity(t):  # at rest, then DV from the first changed step on
-        return DV if t >= 5 * H * (1 - 1e-9) else 0.0
-
+@pytest.mark.parametrize("host", ["end", "reread"])
+def test_a_constant_acceleration_reads_m_a_on_changing_steps(host):
     for m, core in _cores():
-        impulse = _hosted_impulse(core, steps, velocity, reread)
-        # The debt is paid within two steps of the change (tau follows the step).
-        assert impulse == pytest.approx(m * DV, rel=1e-9), f"m = {m:g} kg"
+        for t, F, _h in _forces(core, STEPS, lambda t: A * t, host):
+            assert F == pytest.approx(m * A, rel=1e-9), f"m = {m:g} kg, t = {t:.4g} s"
+
+
+def _ramp(t, T=4e-3, dv=0.1):
+    """A smooth velocity change by ``dv`` over ``T`` (cosine ramp), constant after."""
+    return dv * (0.5 - 0.5 * math.cos(math.pi * min(t, T) / T))
+
+
+@pytest.mark.parametrize("host", ["end", "reread"])
+def test_the_impulse_of_a_velocity_change_converges_on_changing_steps(host):
+    for m, core in _cores():
+        errors = []
+        for h in (H, H / 2):
+            steps = [h, 3 * h] * int(round(3e-3 / h))  # 12 ms, the ramp and after it
+            core.reset()
+            impulse = sum(F * h_held for _t, F, h_held in _forces(core, steps, _ramp, host))
+            errors.append(abs(impulse - m * 0.1))
+        # Measured: -4.1e-4 and -1.0e-4 N s for the 2 kg rack, -5.2e-2 and -1.3e-2 N s for
+        # the rigid rack-pinion's 253 kg, a quarter at half the step (the ramp's
+        # acceleration starts and ends at zero, so the first-order terms cancel); the
+        # bound asks for no more than first order.
+        assert errors[1] <= 0.55 * errors[0], f"m = {m:g} kg: {errors}"
 
 
 def test_equal_steps_report_m_dv_over_h():
-    """Constant steps: no catch-up term; the inertia force is ``m dv / h``, exactly."""
+    """Constant steps: the inertia force is ``m dv / h``, exactly."""
     core = registry.make("viscous", c_rebound=0.0, c_jounce=0.0, m_rack=2.0)
     inp, out = core.inputs, core.outputs
     v_prev = 0.0
@@ -77,5 +107,4 @@ def test_equal_steps_report_m_dv_over_h():
         inp[int(core.IN.v)] = v
         assert core.step(k * H, H) is None
         assert out[int(core.OUT.F)] == 2.0 * (v - v_prev) / H
-        assert core.s["held"][2] == 0.0  # no debt
         v_prev = v

@@ -27,19 +27,25 @@ The force port, read
   predicted for a step as long as the last one by the same step function, so
   ``F v h`` is exactly the work that step books;
 * **after** ``step(t, h)`` (the value at ``t + h``): the force at ``t + h``,
-  inertia terms from the step's own velocity jump (``a = (v_k - v_{k-1}) /
-  h_{k-1}``), the best value for a host that holds it over the next step.
-  ``sum F v_held h`` then differs from ``E_mech`` only by the rectangle rule's
-  error, which vanishes with the step.
+  inertia terms from the step's own velocity jump over the step itself
+  (``a = (v_k - v_{k-1}) / h_k``), the best value for a host that holds it
+  over the next step. ``sum F v_held h`` then differs from ``E_mech`` only by
+  the rectangle rule's error, which vanishes with the step.
 
-Either report gives a jump's inertia force for a hold as long as the last
-step, so that held over it the host receives the impulse ``m dv``. When the
-host's next step is longer or shorter (an adaptive master), the core books
-what that hold left undelivered, or delivered twice, and adds it to the
-following reports at the rate ``debt / tau`` (``tau`` the longer of the two
-holds) until it is paid: the host then receives every jump's impulse whatever
-its steps. With equal steps the debt is exactly 0 and the reports are as
-above.
+Each report divides a velocity jump by the interval it spans for the host that
+reads it. A host that sets a new input and re-reads the force has sampled the
+driving unit one step after the last input, so the jump spans the last step.
+A host that steps the driving unit first and hands its velocity at the step's
+end on to the absorber (Gauss-Seidel, the order of shockfmu's master, the only
+host here whose steps change) hands over the velocity's change over the step
+just taken. Either report is then the rigid mass's force ``m a`` at that
+instant, held over the next step like every other force. With equal steps the
+host receives exactly the impulse ``m dv`` of every jump; on a changing step
+it receives ``m dv h_{k+1} / h_k``, a coupling error of the step's order that
+vanishes as the steps do. A force that also paid back what a changed hold left
+undelivered would jump by about ``m a`` at every retry of a rejected step,
+however short the retry, which an error estimate that watches the force (the
+energy residual of :mod:`shockfmu.cosim.ledger`) can only take for an error.
 
 Energy ledger (every term a state, so get/set state restores it)::
 
@@ -143,9 +149,6 @@ class AbsorberBase(PortedUnit):
     ``_trans_ramps`` (optional, default ``True``)
         with :attr:`sampled`, whether ``_trans_step`` is given the ramp's mean
         or the sample's own velocity.
-    ``_trans_rigid_mass()`` (optional)
-        mass [kg] of the transmission that moves rigidly with the input and
-        whose force ``_trans_force`` reports through :meth:`_accel` (default 0).
     """
 
     NAME = "absorber"
@@ -161,9 +164,8 @@ class AbsorberBase(PortedUnit):
     :func:`~shockfmu.physics.trajectory.drive`, which identification uses.
 
     A host holds its inputs over a step and the force it reads over the next,
-    so after a step the inertia force of the step's velocity jump is reported
-    for a hold as long as the previous step, with what a hold of another length
-    left undelivered added to the next reports (see the module docstring).
+    so after a step the inertia force is the step's velocity jump over the step
+    (see the module docstring).
 
     Samples of a measured motion are values at instants, and the motion between
     two samples is smooth. With ``sampled`` each step's input is the sample at
@@ -174,9 +176,7 @@ class AbsorberBase(PortedUnit):
     the energy ledger is the one of that held velocity. The outputs after the
     step are those at the sample, with its own velocity: feed-through terms at
     ``v_k``, a rigid inertia's force from the ramp's slope ``(v_k - v_{k-1}) /
-    h``, no catch-up (over unevenly spaced samples, a logger's jittered time
-    stamps, a host's report would be off by the ratio of two intervals in
-    every sample)."""
+    h``."""
 
     def __init__(self, **params):
         self.p = check_parameters(self.PARAMETERS, params)
@@ -195,9 +195,6 @@ class AbsorberBase(PortedUnit):
         # skips the Stribeck call, whose value is a zero of the sign of v.
         self._frictionless = p["F_c"] == 0.0 and p["F_s"] == 0.0 and p["k_v"] == 0.0
         self._housing = (p["m_rack"], p["F_hyst"], p["F_offset"], p["t_delay"] > 0.0)
-        # Mass moving rigidly with the input [kg], the rack's and the transmission's:
-        # what the catch-up term of a re-read force (evaluate) multiplies.
-        self._m_rigid = p["m_rack"] + self._trans_rigid_mass()
         self.inputs = [v.start for v in self.INPUTS]
         self.outputs = [0.0] * len(self.OUTPUTS)
         self.reset()
@@ -210,11 +207,7 @@ class AbsorberBase(PortedUnit):
             "v_prev": 0.0,  # velocity held over the previous step [m/s]
             "v_in": 0.0,  # input velocity of the previous step [m/s] (v_prev for a host)
             "h_prev": 0.0,  # length of the previous step [s]
-            "a_last": 0.0,  # velocity jump of the last step over the interval before it [m/s^2]
-            # The inertia force last reported (what the host holds), (a, h_a, debt, tau):
-            # a jump's part a [m/s^2] meant for a hold of h_a [s] (0: none yet), and a
-            # catch-up part debt / tau [m/s over s] (see _advance).
-            "held": (0.0, 0.0, 0.0, 0.0),
+            "a_last": 0.0,  # velocity jump of the last step over that step [m/s^2]
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -357,15 +350,10 @@ class AbsorberBase(PortedUnit):
         self._trial = None
         F = None
         if h > 0.0:
-            _, _, debt, tau = s["held"]
-            held = ((v - s["v_in"]) / h, h, debt, tau)
-            res = self._advance(s["t"], h, v, R, f_fric, held=held)
+            res = self._advance(s["t"], h, v, R, f_fric)
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
                 F = res[1]
-                if debt:  # (tau > 0 whenever a debt was booked)
-                    F += self._m_rigid * debt / tau
-                s["held"] = held
         elif self.sampled:
             s["v_in"] = v  # before the first step: the ramp starts from the start's sample
         self._write_outputs(v, R, f_fric, F)
@@ -416,7 +404,7 @@ class AbsorberBase(PortedUnit):
         return hist[0][1], hist[0][2]
 
     # --- stepping -------------------------------------------------------------
-    def _advance(self, t, h, v, R, f_fric, held=None):
+    def _advance(self, t, h, v, R, f_fric):
         """The step from ``t`` over ``h`` with ``v``, ``R`` held, on a copy of the state.
 
         Every force acts at the held velocity ``v``, so the work of the step is
@@ -468,26 +456,9 @@ class AbsorberBase(PortedUnit):
                 s["E_mech"] += J_tr * (v_tr - v)
             s["E_harv"] += E_load
             s["E_loss"] += (E_loss_tr + (J_fric + J_hyst) * v + 0.5 * m_rack * dv * dv)
-            # Momentum of the rigid inertia terms. The report the host held over this
-            # step, held = (a, h_a, debt, tau), meant to deliver a * h_a plus its debt
-            # (at debt / tau); what a hold of a different h left undelivered (or delivered
-            # twice) is the new debt, added to the next reports at the rate debt / tau
-            # until it is paid, so a changing step delivers every jump's impulse m dv.
-            # Equal steps: debt 0.
-            h_div = h if sampled else (s["h_prev"] or h)  # (_jump_interval)
-            a = (v_in - s["v_in"] if sampled else dv) / h_div  # (sampled: the ramp's slope)
-            a_h, h_h, d_h, tau_h = s["held"] if held is None else held
-            if sampled or (h == h_h and not d_h):
-                # The usual case, the step the report assumed and nothing owed: debt 0.
-                s["a_last"] = a
-                s["held"] = (a, h_div, 0.0, h)
-            else:
-                debt = a_h * (h_h - h) if h_h > 0.0 else 0.0
-                if tau_h > 0.0:
-                    debt += d_h * (1.0 - h / tau_h)
-                tau = max(h_h, h)
-                s["a_last"] = a + debt / tau
-                s["held"] = (a, h_div, debt, tau)
+            # The rigid inertia's acceleration for the force after the step: the jump
+            # over the step (for samples the ramp's slope), see the module docstring.
+            s["a_last"] = (v_in - s["v_in"] if sampled else dv) / h
             s["v_prev"] = v
             s["v_in"] = v_in
             s["h_prev"] = h
@@ -497,14 +468,6 @@ class AbsorberBase(PortedUnit):
         finally:
             self.s = old
         return s, F_mean
-
-    def _jump_interval(self, h):
-        """The interval [s] a velocity jump at the start of the step ``h`` is divided by.
-
-        For a host (see :attr:`sampled`) the previous step's (this step's own on
-        the first step); for samples, this step's.
-        """
-        return h if self.sampled else (self.s["h_prev"] or h)
 
     def step(self, t, h):
         """Advance from ``t`` to ``t + h`` with the inputs held; ``None`` or an error message.
@@ -574,9 +537,6 @@ class AbsorberBase(PortedUnit):
             hist.pop(0)
 
     # --- subclass hooks (documented in the class docstring) --------------------
-    def _trans_rigid_mass(self):
-        return 0.0
-
     _trans_ramps = True
     """With :attr:`sampled`, whether ``_trans_step`` takes the ramp's mean (``True``) or the
     sample's own velocity (a state the transmission locks to the input follows the sample)."""

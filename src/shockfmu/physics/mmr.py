@@ -306,7 +306,7 @@ class _RectifierBase(AbsorberBase):
     def _trans_state(self):
         # a_fly: acceleration of the rotating side when a rigid clutch holds it to the
         # input at the end of the step, for the force there: with L = 0 the input's own,
-        # as for every rigidly driven part, (|v| - |v_in|) / h_prev (_step_ideal).
+        # as for every rigidly driven part, (|v| - |v_in|) / h (_step_ideal).
         return {"v_s": 0.0, "i": 0.0, "phi": -self.p["d_clutch"], "dir": 0.0, "a_fly": 0.0}
 
     def c_g(self, R_tot):
@@ -401,13 +401,13 @@ class _RectifierBase(AbsorberBase):
         int_v = 0.0
         t_lock = 0.0  # time spent locked to the input in this step
         # The acceleration of the rotating side when locked at the end (else unused): the
-        # input's, over the interval before (this step's own on the first step, as a
-        # host starting from rest sees the spin-up). Not the take-up's mean (u - v0) / h:
+        # input's jump over this step (AbsorberBase, the force port), as a host starting
+        # from rest sees the spin-up. Not the take-up's mean (u - v0) / h:
         # a clutch that takes up within a step holds the rotating side to an input that
         # accelerates at (u - u_prev) / h (the force at the end of the step, thesis
         # ch. 4.3: m_s du/dt + c_g u).
         # (v_in: the last step's input, the last sample's when sampled.)
-        s["a_fly"] = (u - abs(s["v_in"])) / self._jump_interval(h) if u > 0.0 else 0.0
+        s["a_fly"] = (u - abs(s["v_in"])) / h if u > 0.0 else 0.0
         if u >= v0 and u > 0.0:
             # The clutch takes the rotating side up to u at the communication point: its
             # impulse m (u - v0) acts at u; m (u - v0)^2 / 2 of that work is the jump's loss.
@@ -465,7 +465,7 @@ class _RectifierBase(AbsorberBase):
         # For samples the input's own acceleration, the ramp's slope of |v| (see
         # AbsorberBase.sampled): the rotating side locked to the input moves with it.
         u0 = abs(s["v_in"]) if self.sampled else v_s
-        s["a_fly"] = (u - u0) / self._jump_interval(h) if u > 0.0 else 0.0
+        s["a_fly"] = (u - u0) / h if u > 0.0 else 0.0
         if not compliant and u >= v_s and u > 0.0:
             self._take_up(u, v_s, acc)
             v_s = u

@@ -130,9 +130,7 @@ def build_parser(prog="shockfmu cosim"):
                     help="relative tolerance (adaptive)")
     ap.add_argument("--error-estimate", default="doubling", choices=["doubling", "energy", "both"],
                     help="what the adaptive step control measures: step doubling (default), "
-                         "the bonds' energy residual, or both; energy and both stop at "
-                         "sub-microsecond steps on every shipped absorber with inertia or a "
-                         "clutch (a known fault: only the viscous car runs with them)")
+                         "the bonds' energy residual, or both")
     ap.add_argument("--vehicle", default="auto", choices=["auto", "c", "python"],
                     help="quarter car FMU of the built-in system: written in C, pythonfmu, or "
                          "C when a compiler is at hand (auto)")

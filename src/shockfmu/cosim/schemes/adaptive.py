@@ -57,21 +57,20 @@ ERROR_FLOOR = 1e-10
 JUMPS_NOTED = 5
 """Steps accepted across a jump that are described in the result's messages (the rest are
 counted in ``stats["adaptive_jumps"]``)."""
-ENERGY_HINT = ("; a bond's energy residual stops falling with the step below about a "
-               "microsecond on an absorber with inertia or a clutch (a known fault of the "
-               "energy estimate); the error estimate 'doubling', the default, runs there")
-"""Added to the failure at the smallest step when the energy residual is measured."""
 
 
 def is_jump(err, H, last):
     """Whether a step rejected at the smallest step straddles a jump rather than a step error.
 
     A step error of the coupling falls with the step as ``H^(q + 1)`` (``q >= 1``),
-    by at least ``(H / H_prev)^2`` from one attempt to the next; the difference
-    between one step of ``H`` and two of ``H/2`` across a jump (a compliant clutch's
-    wound-up energy booked as loss when the velocity reverses, on one side of the
-    reversal and not on the other) does not fall at all. Here: the estimate fell by
-    less than ``sqrt(H / H_prev)``.
+    by at least ``(H / H_prev)^2`` from one attempt to the next. Across a jump the
+    difference between one step of ``H`` and two of ``H/2`` falls slower: not at all
+    for a jump of a state (a compliant clutch's wound-up energy booked as loss when
+    the velocity reverses, on one side of the reversal and not on the other), and
+    as ``H`` for a jump of a force inside the step (a clutch that switches, a contact
+    that closes), which the two runs apply at different instants, so that the
+    states it drives differ by the jump times a part of the step. Here: the estimate
+    fell by less than ``(H / H_prev)^1.5``, between the two.
 
     Parameters
     ----------
@@ -91,6 +90,8 @@ def is_jump(err, H, last):
     --------
     >>> is_jump(6.0e3, 1e-7, (2.9e-7, 6.0e3))  # the same difference at a third of the step
     True
+    >>> is_jump(1.30, 1e-7, (1.08e-7, 1.41))  # fell as the step: a force that jumps
+    True
     >>> is_jump(2.0, 1e-7, (4e-7, 40.0))  # fell 20-fold for a step 4 times smaller
     False
     >>> is_jump(2.0, 1e-7, None)  # nothing to compare with: no
@@ -99,7 +100,7 @@ def is_jump(err, H, last):
     if last is None or not math.isfinite(err):
         return False
     H_prev, err_prev = last
-    return H < H_prev and err >= err_prev * math.sqrt(H / H_prev)
+    return H < H_prev and err >= err_prev * (H / H_prev) ** 1.5
 
 
 def step_factor(err, err_prev, k, safety=SAFETY):
@@ -301,14 +302,17 @@ class AdaptiveStepper:
         plan.noset = 0
 
     def _attempt(self, t, H, saved):
-        """Steps of one attempt: ``(err, energy, mid, yc, yf)``; may raise.
+        """Steps of one attempt: ``(err, parts, energy, mid, yc, yf)``; may raise.
 
-        ``yc`` (``None`` without step doubling) and ``yf`` are the compared outputs
-        after the step of ``H`` and after the two of ``H/2``.
+        ``parts`` is ``(err_doubling, err_energy)``: the estimate of each measure (0
+        when not measured), which :meth:`step`'s jump test reads apart. ``yc``
+        (``None`` without step doubling) and ``yf`` are the compared outputs after the
+        step of ``H`` and after the two of ``H/2``.
         """
         plan, ledger, step = self.plan, self.ledger, self.explicit.step
         big = plan.big
-        err, mid, yc = 0.0, None, None
+        err_d = err_e = 0.0
+        mid = yc = None
         if self.use_doubling:
             step(t, H)
             yc = np.array([big[J] for J in self.compared])
@@ -320,8 +324,8 @@ class AdaptiveStepper:
             e2 = ledger.step(0.5 * H) if ledger is not None else []
             yf = np.array([big[J] for J in self.compared])
             if len(self.compared):
-                err = doubling_error(yc, yf, self.scale, self.groups, self.atol,
-                                     self.tol) / self.richardson
+                err_d = doubling_error(yc, yf, self.scale, self.groups, self.atol,
+                                       self.tol) / self.richardson
             energy = [(a1 + a2, v1 + v2) for (a1, v1), (a2, v2) in zip(e1, e2)]
         else:
             step(t, H)
@@ -334,10 +338,11 @@ class AdaptiveStepper:
             # steps there for nothing.
             for k, (ea, ev) in enumerate(energy):
                 p_big = max(self.pscale[k], abs(ea) / H, abs(ev) / H)
-                err = max(err, abs(ea - ev) / (self.energy_atol + self.tol * p_big * H))
+                err_e = max(err_e, abs(ea - ev) / (self.energy_atol + self.tol * p_big * H))
+        err = max(err_d, err_e)
         if not math.isfinite(err):
             err = math.inf
-        return err, energy, mid, yc, yf
+        return err, (err_d, err_e), energy, mid, yc, yf
 
     def step(self):
         """Take one accepted step (retrying rejected ones).
@@ -357,16 +362,16 @@ class AdaptiveStepper:
         """
         plan = self.plan
         t, t_end = self.t, self.t_end
-        last = None  # (H, err) of the attempt rejected before, in this step
+        last = None  # (H, parts) of the attempt rejected before, in this step
         while True:
             H = min(self.h, self.max_step, t_end - t)
             if t_end - (t + H) < self.min_step:
                 H = t_end - t
             saved = plan.save(t)
             failure = None
-            energy = []
+            energy, parts = [], None
             try:
-                err, energy, mid, yc, yf = self._attempt(t, H, saved)
+                err, parts, energy, mid, yc, yf = self._attempt(t, H, saved)
             except FMIStatusError as exc:
                 if exc.status != DISCARD:
                     plan.free_saved(saved)
@@ -375,9 +380,10 @@ class AdaptiveStepper:
             except CouplingError as exc:  # an algebraic loop that did not converge
                 failure, err = exc, math.inf
             smallest = H <= self.min_step * (1.0 + 1e-9)
-            jump = err > 1.0 and failure is None and smallest and is_jump(err, H, last)
+            jump = (err > 1.0 and failure is None and smallest
+                    and self._straddles_jump(H, parts, last))
             if jump:
-                self._note_jump(t, H, err, yc, yf)
+                self._note_jump(t, H, err, parts, energy, yc, yf)
                 err = 1.0  # the controller goes on as after an estimate on target
             if err <= 1.0:
                 plan.free_saved(saved)
@@ -399,28 +405,53 @@ class AdaptiveStepper:
             plan.restore(saved, t)
             plan.free_saved(saved)
             self.rejected += 1
-            last = (H, err)
+            last = (H, parts)
             if smallest:
                 why = (str(failure) if failure is not None
                        else f"error estimate {err:.3g} > 1 (tol = {self.tol:g})")
-                if failure is None and self.use_energy:
-                    why += ENERGY_HINT
                 self.status = "failed"
                 return (f"adaptive step rejected at t = {t:.9g} s with the smallest step "
                         f"h = {H:.3g} s: {why}")
             self.h = max(self.min_step, H * reject_factor(err, self.k, failure is not None,
                                                           self.safety))
 
-    def _note_jump(self, t, H, err, yc, yf):
-        """Count a step accepted across a jump and describe the first ones."""
+    @staticmethod
+    def _straddles_jump(H, parts, last):
+        """Whether every measure over 1 in ``parts`` is a jump (:func:`is_jump`).
+
+        Each measure is judged on its own: with both measured, a step error in one
+        and a jump in the other is a step error.
+        """
+        if last is None or last[1] is None:
+            return False
+        H_prev, prev = last
+        return all(e <= 1.0 or is_jump(e, H, (H_prev, e_prev)) for e, e_prev in zip(parts, prev))
+
+    def _note_jump(self, t, H, err, parts, energy, yc, yf):
+        """Count a step accepted across a jump and describe the first ones.
+
+        The description names the measure that was over 1: the compared output that
+        differed most between one step and two halves, or else the bond whose energy
+        residual was largest against its tolerance.
+        """
         stats = self.plan.stats
         stats["adaptive_jumps"] += 1
-        if stats["adaptive_jumps"] > JUMPS_NOTED or yc is None or not len(yf):
+        if stats["adaptive_jumps"] > JUMPS_NOTED:
             return
-        k = int(np.argmax(_scaled_differences(yc, yf, self.scale, self.groups, self.atol,
-                                              self.tol)))
-        name = self.plan.names[self.compared[k]]
+        if parts[0] > 1.0 and yc is not None and len(yf):
+            k = int(np.argmax(_scaled_differences(yc, yf, self.scale, self.groups,
+                                                  self.atol, self.tol)))
+            name = self.plan.names[self.compared[k]]
+            what = (f"{name}: {yc[k]:.6g} after one step of {H:.3g} s, {yf[k]:.6g} after "
+                    "two of half")
+        else:
+            rel = [abs(ea - ev) / max(self.pscale[k], abs(ea) / H, abs(ev) / H, 1e-300)
+                   for k, (ea, ev) in enumerate(energy)]
+            k = int(np.argmax(rel))
+            (ea, ev), bond = energy[k], self.ledger.bonds[k]
+            what = (f"energy of the bond {bond.absorber}-{bond.vehicle} over a step of "
+                    f"{H:.3g} s: {ea:.6g} J on the absorber's side, {ev:.6g} J on the "
+                    f"vehicle's")
         self.notes.append(
-            f"t = {t:.9g} s: a jump inside the step ({name}: {yc[k]:.6g} after one step of "
-            f"{H:.3g} s, {yf[k]:.6g} after two of half; error estimate {err:.3g}, not "
-            "falling with the step): accepted at the smallest step")
+            f"t = {t:.9g} s: a jump inside the step ({what}; error estimate {err:.3g}, "
+            "falling slower than a step error): accepted at the smallest step")

@@ -114,3 +114,26 @@ def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys):
     assert rc == 0, out.err
     accepted = int(re.search(r"adaptive, (\d+) accepted", out.out).group(1))
     assert accepted < 0.06 / 6e-6, out.out
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "rack-pinion, energy estimate with extrapolation 2 over 0.06 s: 164 accepted steps, "
+    "the vehicle side of the bond 2.34 J against E_mech 2.194 J (6.3 %); the fixed 2 us "
+    "run gives 2.305 and 2.304 J"))
+def test_the_energy_estimate_with_extrapolation_keeps_the_bond(tmp_path, capsys):
+    """``--error-estimate energy --extrapolation 2``: the run ends without the bond warning.
+
+    Known, not fixed. With extrapolation the energy estimate accepts steps whose bond
+    residual adds up to far more than ``tol`` of the energy: 6.3 % at tol 1e-3, 1 % at
+    tol 1e-4 (50937 accepted and 16410 rejected steps, 1181 of them accepted at the
+    smallest step as jumps). Before the cores measured a re-read's inertia from the
+    input sampled before the step (``test_extrapolation_inertia.py``) the same run took
+    153,871 steps and ended 0.92 % apart. Step doubling with extrapolation 2 ends 0.95 %
+    apart at tol 1e-3 (1599 steps) and within 0.1 % at tol 1e-4.
+    """
+    rc = cli.main([str(ROOT / "ssp" / "quarter_car_rack_pinion.ssd"), "--algorithm",
+                   "adaptive", "--error-estimate", "energy", "--extrapolation", "2",
+                   "--stop-time", "0.06", "--no-progress", "--out", str(tmp_path)])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    assert "the vehicle side of its bond" not in out.out + out.err, out.out

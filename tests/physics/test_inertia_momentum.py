@@ -10,6 +10,11 @@ every instant, whatever steps the host takes. Two hosts read the absorber:
   shockfmu's master, whose adaptive steps change from one to the next);
 * ``reread``: it sets the velocity at the start of the step and reads the force
   again (feed-through) before stepping, to hold over that step.
+* ``mean``: it re-reads the force at the velocity's value at the start of the
+  step, as a sample to extrapolate the next force from, and then holds the
+  velocity's mean over the step (shockfmu's master with ``extrapolation`` 1 or 2).
+  Measured from the held mean, whose jump to the sample spans half a step, its
+  re-reads carried ``m A / 2`` (``tests/cosim/test_extrapolation_inertia.py``).
 
 Each report divides the velocity's jump by the interval the jump spans for its
 host, so both read ``m A`` to rounding on steps alternating 1:3. Before, the
@@ -65,15 +70,23 @@ def _forces(core, steps, velocity, host):
             core.evaluate()
             if k > 0:  # before the first step no step length is known: no inertia term
                 read.append((t, out[iF], h))
+            if host == "mean":
+                inp[iv] = 0.5 * (velocity(t) + velocity(t + h))
             assert core.step(t, h) is None
         t += h
     return read
 
 
-@pytest.mark.parametrize("host", ["end", "reread"])
+@pytest.mark.parametrize("host", ["end", "reread", "mean"])
 def test_a_constant_acceleration_reads_m_a_on_changing_steps(host):
     for m, core in _cores():
-        for t, F, _h in _forces(core, STEPS, lambda t: A * t, host):
+        read = _forces(core, STEPS, lambda t: A * t, host)
+        if host == "mean":
+            # The first re-read has no sample before the step to measure from (the read
+            # at t = 0 comes before any step length is known): the held mean's jump.
+            (t, F, _h), read = read[0], read[1:]
+            assert F == pytest.approx(0.5 * m * A, rel=1e-9)
+        for t, F, _h in read:
             assert F == pytest.approx(m * A, rel=1e-9), f"m = {m:g} kg, t = {t:.4g} s"
 
 

@@ -25,7 +25,8 @@ The force port, read
 * **after new inputs are set** (:meth:`evaluate`, what a host that hands ``F``
   on within the step reads): the mean force ``J / h`` of the coming step,
   predicted for a step as long as the last one by the same step function, so
-  ``F v h`` is exactly the work that step books;
+  ``F v h`` is exactly the work that step books when the host held over the
+  last step the value it sampled before it (below for a host that did not);
 * **after** ``step(t, h)`` (the value at ``t + h``): the force at ``t + h``,
   inertia terms from the step's own velocity jump over the step itself
   (``a = (v_k - v_{k-1}) / h_k``), the best value for a host that holds it
@@ -46,6 +47,21 @@ vanishes as the steps do. A force that also paid back what a changed hold left
 undelivered would jump by about ``m a`` at every retry of a rejected step,
 however short the retry, which an error estimate that watches the force (the
 energy residual of :mod:`shockfmu.cosim.ledger`) can only take for an error.
+
+A host that extrapolates (shockfmu's master with ``extrapolation`` 1 or 2)
+holds the step mean of its polynomial, ``v_mean``, and then re-reads the force
+at the velocity's sample at the step's end, ``v(t_k+1)``, as the point value
+it extrapolates the next force from. The jump from ``v_mean`` spans only half
+the step, so measured from the held input a re-read would carry half the force
+``m a``, and the vehicle would feel half the rigid mass at any step (the
+viscous car with a 3 kg rack at extrapolation 2: travel 2.6 % and E_mech
+4.8 % off the held run at 10, 5 and 2.5 us alike,
+``tests/cosim/test_extrapolation_inertia.py``). A re-read's inertia term is
+therefore measured from the input the host re-read the force at before the
+last step (``v_ref``: the first input evaluated after the step before, else
+the last step's own input): ``m (v - v_ref) / h``. A host that holds what it
+sampled has ``v_ref`` equal to the held input, and its reports are unchanged
+to the bit.
 
 Energy ledger (every term a state, so get/set state restores it)::
 
@@ -149,6 +165,10 @@ class AbsorberBase(PortedUnit):
     ``_trans_ramps`` (optional, default ``True``)
         with :attr:`sampled`, whether ``_trans_step`` is given the ramp's mean
         or the sample's own velocity.
+    ``_trans_rigid_mass()`` (optional, default 0)
+        mass [kg] of the transmission that moves rigidly with the (signed)
+        input, whose jump's impulse ``_trans_step`` books as ``m dv``: what a
+        re-read's inertia force is measured from (:meth:`evaluate`).
     """
 
     NAME = "absorber"
@@ -195,6 +215,9 @@ class AbsorberBase(PortedUnit):
         # skips the Stribeck call, whose value is a zero of the sign of v.
         self._frictionless = p["F_c"] == 0.0 and p["F_s"] == 0.0 and p["k_v"] == 0.0
         self._housing = (p["m_rack"], p["F_hyst"], p["F_offset"], p["t_delay"] > 0.0)
+        # Mass moving rigidly with the input [kg], the rack's and the transmission's: what
+        # a re-read force's inertia term is measured with (evaluate).
+        self._m_rigid = p["m_rack"] + self._trans_rigid_mass()
         self.inputs = [v.start for v in self.INPUTS]
         self.outputs = [0.0] * len(self.OUTPUTS)
         self.reset()
@@ -208,6 +231,12 @@ class AbsorberBase(PortedUnit):
             "v_in": 0.0,  # input velocity of the previous step [m/s] (v_prev for a host)
             "h_prev": 0.0,  # length of the previous step [s]
             "a_last": 0.0,  # velocity jump of the last step over that step [m/s^2]
+            # The input a host sampled before the last step: the first one it re-read the
+            # force at after the step before, else the last step's own input [m/s]; and
+            # the first input re-read since the last step (v_seen, when seen).
+            "v_ref": 0.0,
+            "v_seen": 0.0,
+            "seen": False,
             "z": 0.0,  # Dahl hysteresis state [-]
             "travel": 0.0,  # integral of v [m] (for the offset's potential energy)
             "E_mech": 0.0,
@@ -305,16 +334,16 @@ class AbsorberBase(PortedUnit):
         """Acceleration of the rigidly driven parts [m/s^2] seen with input velocity ``v``.
 
         Evaluated after a step with its own input it is that step's velocity
-        jump over the previous interval (``a_last``), so a host reading ``F``
-        right after ``fmi2DoStep`` sees the inertia force the step applied;
-        with a new input, the backward difference ``(v - v_in) / h_prev`` from
-        the last step's input.
+        jump over the step (``a_last``), so a host reading ``F`` right after
+        ``fmi2DoStep`` sees the inertia force the step applied; with a new
+        input, the backward difference ``(v - v_ref) / h_prev`` from the input
+        sampled before the last step (see :meth:`evaluate`).
         """
         s = self.s
         if v == s["v_in"]:
             return s["a_last"]
         h = s["h_prev"]
-        return (v - s["v_in"]) / h if h > 0.0 else 0.0
+        return (v - s["v_ref"]) / h if h > 0.0 else 0.0
 
     def evaluate(self):
         """Compute the outputs from the current state and inputs (feed-through).
@@ -350,10 +379,16 @@ class AbsorberBase(PortedUnit):
         self._trial = None
         F = None
         if h > 0.0:
+            if not s["seen"] and not self.sampled:
+                s["seen"], s["v_seen"] = True, v  # the sample the next step is measured from
             res = self._advance(s["t"], h, v, R, f_fric)
             if not isinstance(res, str):
                 self._trial = (s, h, tuple(inp), res)
                 F = res[1]
+                if s["v_ref"] != s["v_prev"]:
+                    # The host held another value than the one it sampled (a step mean):
+                    # the rigid masses' jump is measured from its sample (class docstring).
+                    F += self._m_rigid * (s["v_prev"] - s["v_ref"]) / h
         elif self.sampled:
             s["v_in"] = v  # before the first step: the ramp starts from the start's sample
         self._write_outputs(v, R, f_fric, F)
@@ -459,6 +494,9 @@ class AbsorberBase(PortedUnit):
             # The rigid inertia's acceleration for the force after the step: the jump
             # over the step (for samples the ramp's slope), see the module docstring.
             s["a_last"] = (v_in - s["v_in"] if sampled else dv) / h
+            # What the next re-read's inertia term is measured from (evaluate).
+            s["v_ref"] = old["v_seen"] if old["seen"] and not sampled else v_in
+            s["seen"] = False
             s["v_prev"] = v
             s["v_in"] = v_in
             s["h_prev"] = h
@@ -537,6 +575,9 @@ class AbsorberBase(PortedUnit):
             hist.pop(0)
 
     # --- subclass hooks (documented in the class docstring) --------------------
+    def _trans_rigid_mass(self):
+        return 0.0
+
     _trans_ramps = True
     """With :attr:`sampled`, whether ``_trans_step`` takes the ramp's mean (``True``) or the
     sample's own velocity (a state the transmission locks to the input follows the sample)."""

@@ -192,6 +192,9 @@ class RackPinionAbsorber(AbsorberBase):
     def _trans_state(self):
         return {"i": 0.0, "d": 0.0, "v1": 0.0}
 
+    def _trans_rigid_mass(self):
+        return self.m1 if self.rigid else 0.0  # the reflected inertia, without backlash
+
     def _trans_stored(self):
         s = self.s
         p = self.p

@@ -87,6 +87,16 @@ QUARTER_CARS = ["quarter_car_ball_screw_mmr", "quarter_car_mmr", "quarter_car_ra
                 "quarter_car_semiactive", "quarter_car_viscous"]
 
 
+def _energy_run(name, tmp_path, capsys, *options):
+    """``shockfmu cosim`` of ``ssp/<name>.ssd``, adaptive with the energy estimate, 0.06 s."""
+    rc = cli.main([str(ROOT / "ssp" / f"{name}.ssd"), "--algorithm", "adaptive",
+                   "--error-estimate", "energy", *options, "--stop-time", "0.06",
+                   "--no-progress", "--out", str(tmp_path)])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    return out
+
+
 @pytest.mark.parametrize("name", QUARTER_CARS, ids=str)
 def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys):
     """``--error-estimate energy`` on the quarter cars, through the CLI.
@@ -107,11 +117,7 @@ def test_the_energy_estimate_runs_the_quarter_cars(name, tmp_path, capsys):
     viscous one. The bound, 10000 steps (a mean step of 6 us), is about twice the most
     of these and an eighth of the crawl before (76625 steps, 0.8 us mean, full car).
     """
-    rc = cli.main([str(ROOT / "ssp" / f"{name}.ssd"), "--algorithm", "adaptive",
-                   "--error-estimate", "energy", "--stop-time", "0.06", "--no-progress",
-                   "--out", str(tmp_path)])
-    out = capsys.readouterr()
-    assert rc == 0, out.err
+    out = _energy_run(name, tmp_path, capsys)
     accepted = int(re.search(r"adaptive, (\d+) accepted", out.out).group(1))
     assert accepted < 0.06 / 6e-6, out.out
 
@@ -131,9 +137,5 @@ def test_the_energy_estimate_with_extrapolation_keeps_the_bond(tmp_path, capsys)
     153,871 steps and ended 0.92 % apart. Step doubling with extrapolation 2 ends 0.95 %
     apart at tol 1e-3 (1599 steps) and within 0.1 % at tol 1e-4.
     """
-    rc = cli.main([str(ROOT / "ssp" / "quarter_car_rack_pinion.ssd"), "--algorithm",
-                   "adaptive", "--error-estimate", "energy", "--extrapolation", "2",
-                   "--stop-time", "0.06", "--no-progress", "--out", str(tmp_path)])
-    out = capsys.readouterr()
-    assert rc == 0, out.err
+    out = _energy_run("quarter_car_rack_pinion", tmp_path, capsys, "--extrapolation", "2")
     assert "the vehicle side of its bond" not in out.out + out.err, out.out

@@ -494,8 +494,9 @@ class AbsorberBase(PortedUnit):
             # The rigid inertia's acceleration for the force after the step: the jump
             # over the step (for samples the ramp's slope), see the module docstring.
             s["a_last"] = (v_in - s["v_in"] if sampled else dv) / h
-            # What the next re-read's inertia term is measured from (evaluate).
-            s["v_ref"] = old["v_seen"] if old["seen"] and not sampled else v_in
+            # What the next re-read's inertia term is measured from (evaluate; samples
+            # are never marked seen).
+            s["v_ref"] = old["v_seen"] if old["seen"] else v_in
             s["seen"] = False
             s["v_prev"] = v
             s["v_in"] = v_in

@@ -138,6 +138,12 @@ def housing_parameters(m_rack=0.0, k_v=0.0, F_c=0.0, F_s=0.0, v_s=0.01, x_max=0.
     )
 
 
+INERTIA_HINT_MASS = 10.0
+"""Rigid inertia at the input [kg] from which a travel excursion names it as a likely cause:
+a quarter of the lightest wheel of the shipped vehicles (37.5 kg), whose coupling diverges
+from about 0.9 of it (:meth:`AbsorberBase._inertia_hint`)."""
+
+
 class AbsorberBase(PortedUnit):
     """Base of all absorber cores; see :mod:`shockfmu.physics.unit` for the protocol.
 
@@ -326,8 +332,39 @@ class AbsorberBase(PortedUnit):
         x = inp[_X]
         if abs(x) > self.p["x_max"]:
             return (f"x = {x:g} m at t = {t:.6g} s: outside the travel of the absorber "
-                    f"(|x| <= x_max = {self.p['x_max']:g} m)")
+                    f"(|x| <= x_max = {self.p['x_max']:g} m)" + self._inertia_hint())
         return None
+
+    def _inertia_hint(self):
+        """What a travel excursion may owe to a large rigid inertia at the input ("" if none).
+
+        A co-simulation hands the vehicle the force of a rigidly driven mass one step
+        late (module docstring). Once that mass nears the wheel's, the wheel and the
+        mass push each other further at every step and the travel leaves its bounds
+        within milliseconds, at any step (measured: the quarter car's 37.5 kg wheel
+        with the viscous absorber, ``m_rack`` 32 kg runs, 34 kg diverges at 0.1 ms
+        and at 10 us; ``tests/physics/test_inertia_hint.py``). Named from
+        :data:`INERTIA_HINT_MASS` on.
+        """
+        m = self._input_inertia()
+        if m < INERTIA_HINT_MASS:
+            return ""
+        return (f"; the absorber drives {m:.4g} kg rigidly with its input "
+                f"({self._input_inertia_what()}), and a co-simulation passes that mass's "
+                "inertia force on one step late: against a wheel not much heavier the "
+                "coupling diverges at any step size" + self._input_inertia_fix())
+
+    def _input_inertia(self):
+        """Mass driven rigidly at the input [kg] (:meth:`_inertia_hint`)."""
+        return self._m_rigid
+
+    def _input_inertia_what(self):
+        """The parts of :meth:`_input_inertia`, for the message."""
+        return "the rack and the reflected inertia" if self._trans_rigid_mass() else "the rack"
+
+    def _input_inertia_fix(self):
+        """The remedy :meth:`_inertia_hint` names (the parameter to change)."""
+        return f"; m_rack = {self.p['m_rack']:g} kg"
 
     # --- evaluation -----------------------------------------------------------
     def _accel(self, v):

@@ -15,7 +15,8 @@ against a fixed 12.5 us run:
   (scaled to the same span), which keeps their level over the run and drops their
   correlation with the motion on shorter scales;
 * ``... shuffled`` - the same steps in a random order (seeded);
-* ``uniform`` - uniform steps of the adaptive run's mean half step, and of 0.1 ms.
+* ``uniform`` - uniform steps of the adaptive run's mean half step, and of 95, 99, 100,
+  101 and 105 us (the span divided into a whole number of them).
 
 A step size that costs accuracy wherever it falls gives the same error for the steps
 in any order; an error that changes with the order comes from where the steps fall.
@@ -40,6 +41,8 @@ START = 0.01
 START_STEP = 1e-5
 """Step of that start [s]."""
 X_SIGNALS = ("vehicle.x", "car.x_fl")
+NEAR = (9.5e-5, 9.9e-5, 1e-4, 1.01e-4, 1.05e-4)
+"""Uniform steps around the fixed run's 0.1 ms [s]: how much its errors owe to that one step."""
 
 
 def master(ssd, algorithm="gauss-seidel", step=1e-4, steps=None, **options):
@@ -104,7 +107,9 @@ def schedules(adaptive_times, stop_time, windows, seed=0):
     rows.append(("... shuffled", start + list(np.random.default_rng(seed).permutation(late))))
     mean = span / len(half)
     rows.append((f"uniform {mean * 1e6:.3g} us", [mean] * len(half)))
-    rows.append(("uniform 100 us", [1e-4] * int(round(span / 1e-4))))
+    for h in NEAR:
+        n = int(round(span / h))
+        rows.append((f"uniform {span / n * 1e6:.4g} us", [span / n] * n))
     return [(label, fit_span(steps, span)) for label, steps in rows]
 
 

@@ -63,7 +63,7 @@ def test_steps_are_small_where_the_clutch_acts_and_long_elsewhere():
     rates, 178 per second; the median is 39), 19 spans over 0.3 s, at t = 0 and then
     every 3 to 50 ms. Steps whose middle lies within 0.2 ms of a span are near it.
     The first 10 ms are left out: there the absorbers' energies, which start at zero,
-    hold every step to microseconds (``test_adaptive_target.py``). Measured after
+    hold every step to microseconds (``docs/adaptive-target.md``). Measured after
     them: median step 51 us near a switch, 341 us elsewhere (the cores before the
     inertia report divided by the step it spans, 57 and 332 us). The test before
     compared the 5 % of steps with the fastest force change, which were the first

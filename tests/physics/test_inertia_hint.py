@@ -70,8 +70,8 @@ def test_the_measured_threshold_of_the_docstrings(built, m_rack, diverges):
 
 
 def test_a_rigid_gear_train_is_named():
-    text = _excursion(RackPinionAbsorber(K_b=0.0, B=0.0))
     core = RackPinionAbsorber(K_b=0.0, B=0.0)
+    text = _excursion(core)
     assert f"drives {core.m1 + core.p['m_rack']:.4g} kg rigidly" in text, text
     assert "the rack and the reflected inertia" in text
     assert "give it a contact stiffness K_b > 0" in text

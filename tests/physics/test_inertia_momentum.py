@@ -2,7 +2,7 @@
 
 Source: momentum. A mass ``m`` driven rigidly at the input velocity pushes back
 with ``m dv/dt``; a velocity rising at a constant rate ``A`` gives ``m A`` at
-every instant, whatever steps the host takes. Two hosts read the absorber:
+every instant, whatever steps the host takes. Three hosts read the absorber:
 
 * ``end``: it steps the driving unit first and sets the absorber's input to that
   unit's velocity at the end of the step, then steps the absorber and reads the
@@ -17,12 +17,12 @@ every instant, whatever steps the host takes. Two hosts read the absorber:
   re-reads carried ``m A / 2`` (``tests/cosim/test_extrapolation_inertia.py``).
 
 Each report divides the velocity's jump by the interval the jump spans for its
-host, so both read ``m A`` to rounding on steps alternating 1:3. Before, the
-report after a step divided the jump by the previous step: the ``end`` host read
-``m A / 3`` and ``3 m A`` in turn, and a catch-up term that paid back what a hold
-of another length left undelivered made the force jump by about ``m A`` at every
-retry of a rejected step however short, which stopped the adaptive master's
-energy estimate at its smallest step on every absorber with inertia
+host, so each reads ``m A`` to rounding on steps alternating 1:3 (``mean`` from its
+second re-read on). Before, the report after a step divided the jump by the previous
+step: the ``end`` host read ``m A / 3`` and ``3 m A`` in turn, and a catch-up term that
+paid back what a hold of another length left undelivered made the force jump by about
+``m A`` at every retry of a rejected step however short, which stopped the adaptive
+master's energy estimate at its smallest step on every absorber with inertia
 (``tests/cosim/test_adaptive_systems.py``).
 
 Momentum over a velocity change: with equal steps the host receives every jump's

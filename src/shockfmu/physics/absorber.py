@@ -346,25 +346,18 @@ class AbsorberBase(PortedUnit):
         and at 10 us; ``tests/physics/test_inertia_hint.py``). Named from
         :data:`INERTIA_HINT_MASS` on.
         """
-        m = self._input_inertia()
+        m, what, fix = self._input_inertia()
         if m < INERTIA_HINT_MASS:
             return ""
-        return (f"; the absorber drives {m:.4g} kg rigidly with its input "
-                f"({self._input_inertia_what()}), and a co-simulation passes that mass's "
-                "inertia force on one step late: against a wheel not much heavier the "
-                "coupling diverges at any step size" + self._input_inertia_fix())
+        return (f"; the absorber drives {m:.4g} kg rigidly with its input ({what}), and a "
+                "co-simulation passes that mass's inertia force on one step late: against a "
+                f"wheel not much heavier the coupling diverges at any step size; {fix}")
 
     def _input_inertia(self):
-        """Mass driven rigidly at the input [kg] (:meth:`_inertia_hint`)."""
-        return self._m_rigid
-
-    def _input_inertia_what(self):
-        """The parts of :meth:`_input_inertia`, for the message."""
-        return "the rack and the reflected inertia" if self._trans_rigid_mass() else "the rack"
-
-    def _input_inertia_fix(self):
-        """The remedy :meth:`_inertia_hint` names (the parameter to change)."""
-        return f"; m_rack = {self.p['m_rack']:g} kg"
+        """``(m, what, fix)`` for :meth:`_inertia_hint`: the mass driven rigidly at the
+        input [kg], what it is made of, and the parameter that sets it."""
+        what = "the rack and the reflected inertia" if self._trans_rigid_mass() else "the rack"
+        return self._m_rigid, what, f"m_rack = {self.p['m_rack']:g} kg"
 
     # --- evaluation -----------------------------------------------------------
     def _accel(self, v):

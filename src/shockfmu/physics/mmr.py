@@ -304,19 +304,13 @@ class _RectifierBase(AbsorberBase):
         )
 
     def _input_inertia(self):
+        if self.p["K_c"] > 0.0:
+            return super()._input_inertia()
         # A rigid clutch takes the rotating side along whenever it engages.
-        return self._m_rigid + (self.m_s if self.p["K_c"] <= 0.0 else 0.0)
-
-    def _input_inertia_what(self):
-        if self.p["K_c"] <= 0.0:
-            return "the rotating side, which the rigid clutch takes along, and the rack"
-        return super()._input_inertia_what()
-
-    def _input_inertia_fix(self):
-        if self.p["K_c"] <= 0.0:
-            return ("; the clutch is rigid (K_c = 0): give it a stiffness K_c > 0, as the "
-                    "shipped vehicle systems do")
-        return super()._input_inertia_fix()
+        return (self._m_rigid + self.m_s,
+                "the rotating side, which the rigid clutch takes along, and the rack",
+                "the clutch is rigid (K_c = 0): give it a stiffness K_c > 0, as the shipped "
+                "vehicle systems do")
 
     def _trans_state(self):
         # a_fly: acceleration of the rotating side when a rigid clutch holds it to the

@@ -195,11 +195,11 @@ class RackPinionAbsorber(AbsorberBase):
     def _trans_rigid_mass(self):
         return self.m1 if self.rigid else 0.0  # the reflected inertia, without backlash
 
-    def _input_inertia_fix(self):
+    def _input_inertia(self):
+        m, what, fix = super()._input_inertia()
         if self.rigid:
-            return ("; the gear train is rigid (K_b = 0): give it a contact stiffness "
-                    "K_b > 0")
-        return super()._input_inertia_fix()
+            fix = "the gear train is rigid (K_b = 0): give it a contact stiffness K_b > 0"
+        return m, what, fix
 
     def _trans_stored(self):
         s = self.s
